@@ -1,0 +1,29 @@
+// The request's notion of time: ISO-8601 date-times that always carry their UTC offset, and
+// "HH:MM" wall-clock times. A date-time without an offset is ambiguous (whose midnight?), so the
+// parser refuses it instead of guessing the server's time zone.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace vigil::api {
+
+struct IsoTime {
+  double unix_seconds = 0.0;  // seconds since 1970-01-01T00:00:00Z, fractional seconds kept
+  int offset_minutes = 0;     // the written UTC offset, e.g. +60 for "+01:00"
+};
+
+// Parses "YYYY-MM-DDTHH:MM[:SS[.fraction]]" followed by "Z" or "+HH:MM"/"-HH:MM" (|offset| <=
+// 18:00). Throws std::invalid_argument with a message meant for the API user.
+IsoTime parse_iso_time(std::string_view text);
+
+// Formats `unix_seconds`, rounded to the nearest second, as local time in the given offset:
+// "2026-03-02T08:00:00+01:00". Seconds are always printed and UTC is written "+00:00", never "Z",
+// so every time in a response has the same shape.
+std::string format_iso_time(double unix_seconds, int offset_minutes);
+
+// Parses a wall-clock time "HH:MM" from "00:00" to "24:00" into hours (8.5 for "08:30").
+// Throws std::invalid_argument.
+double parse_clock_time(std::string_view text);
+
+}  // namespace vigil::api

@@ -1,0 +1,72 @@
+#include "api/simulate.h"
+
+#include <optional>
+#include <string>
+
+#include "api/problem.h"
+#include "api/simulation_request.h"
+#include "api/simulation_response.h"
+#include "core/calibration.h"
+#include "core/simulation.h"
+
+namespace vigil::api {
+
+namespace {
+
+// Alertness at each observation. The model's alertness is only defined while awake, so an
+// observation during modelled sleep is the user's error, reported at its time.
+std::vector<double> alertness_at_observations(const SimulationRequest& request, const SimulationResult& result) {
+  Problems problems;
+  std::vector<double> alertness;
+  for (std::size_t i = 0; i < request.observations.size(); ++i) {
+    const double t = request.observations[i].t;
+    if (result.asleep_at(t))
+      problems.add(pointer_append(pointer_append("/observations", i), "time"),
+                   "the model is asleep then; alertness is defined only while awake");
+    else
+      alertness.push_back(result.alertness_at(t));
+  }
+  problems.throw_if_any();
+  return alertness;
+}
+
+// nlohmann's messages start "[json.exception.parse_error.101] "; the tag means nothing to an API
+// user.
+std::string without_exception_tag(std::string message) {
+  if (const auto tag_end = message.find("] "); message.starts_with("[json.exception") && tag_end != std::string::npos)
+    message.erase(0, tag_end + 2);
+  return message;
+}
+
+}  // namespace
+
+nlohmann::json parse_json_text(std::string_view text) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw MalformedJson(without_exception_tag(e.what()) + " (byte " + std::to_string(e.byte) + ")");
+  } catch (const nlohmann::json::out_of_range& e) {
+    // nlohmann refuses numbers beyond double's range (1e999) while parsing, with no position; the
+    // message quotes the number.
+    throw MalformedJson(without_exception_tag(e.what()));
+  }
+}
+
+nlohmann::json run_simulation(const nlohmann::json& request_json) {
+  const SimulationRequest request = parse_simulation_request(request_json);
+  SimulationOptions options;
+  options.output_step_hours = request.output_step_hours;
+  // Observations are matched against the dense trajectory, not the coarser output samples.
+  options.keep_dense = !request.observations.empty();
+  const SimulationResult result = simulate(request.model, request.scenario, options);
+  if (result.status != SimulationStatus::kOk) throw SolverFailure(result.message);
+
+  std::optional<Calibration> calibration;
+  if (!request.observations.empty()) {
+    calibration = calibrate(alertness_at_observations(request, result), request.observations);
+    if (!calibration->ok) throw InvalidRequest({{"/observations", calibration->message}});
+  }
+  return render_simulation_response(request, result, calibration);
+}
+
+}  // namespace vigil::api

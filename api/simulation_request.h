@@ -1,0 +1,51 @@
+// The simulation request: its JSON contract, its validation, and its translation into the core's
+// Scenario (hours since the start of the horizon, sorted intervals).
+//
+// {
+//   "model": "hybrid_pr" | "full_pr" | "three_process",            default "hybrid_pr"
+//   "start": "2026-03-02T08:00:00+01:00", "end": ...,                required, offset required
+//   "habitual_light": {"on": "06:00", "off": "22:00", "lux": 150},   each member optional
+//   "light":  [{"start", "end", "lux"}],                             overrides inside the horizon
+//   "shifts": [{"start", "end"}],                                    required wakefulness
+//   "sleep":  [{"start", "end", ...}],    omitted: spontaneous sleep; []: never asleep;
+//                                         extra members (e.g. "kind") are ignored
+//   "tau_hours": 24.2,                                               in [23, 26]
+//   "observations": [{"time", "value", "sd"}],                      sd defaults to 1
+//   "step_minutes": 10                                               output sample spacing
+// }
+//
+// The wall clock of the habitual light runs in the start's offset for the whole horizon (no
+// daylight-saving changes). Intervals are half-open [start, end); touching intervals do not
+// overlap. null is never accepted in place of a value.
+#pragma once
+
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/calibration.h"
+#include "core/scenario.h"
+
+namespace vigil::api {
+
+inline constexpr double kMaxHorizonDays = 60.0;
+inline constexpr double kMaxStepMinutes = 1440.0;
+inline constexpr long kMaxSamples = 100000;
+inline constexpr double kMinTauHours = 23.0, kMaxTauHours = 26.0;
+inline constexpr double kMaxLux = 100000.0;
+inline constexpr double kDefaultStepMinutes = 10.0;
+
+struct SimulationRequest {
+  ModelKind model = ModelKind::kHybridPr;
+  Scenario scenario;
+  double start_unix = 0.0;   // the horizon's start [s since the Unix epoch]
+  int offset_minutes = 0;    // the start's UTC offset; responses are written in it
+  double output_step_hours = kDefaultStepMinutes / 60.0;
+  // In request order, so that observations[i] is "/observations/i" in error pointers.
+  std::vector<Observation> observations;
+};
+
+// Validates `request` against the contract above. Throws InvalidRequest listing every error found.
+SimulationRequest parse_simulation_request(const nlohmann::json& request);
+
+}  // namespace vigil::api

@@ -1,0 +1,105 @@
+#include "api/simulation_response.h"
+
+#include <cmath>
+#include <string_view>
+
+#include "api/iso_time.h"
+#include "api/model_name.h"
+
+namespace vigil::api {
+
+namespace {
+
+using nlohmann::json;
+
+constexpr std::string_view kPredictionsNote =
+    "vas and sss are model predictions from the paper's fitted linear maps, clamped to each scale";
+
+// Model outputs carry far more digits than their accuracy; 1e-6 keeps the JSON compact. Adding 0.0
+// turns a rounded -0.0 into 0.
+json rounded(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  return std::round(v * 1e6) / 1e6 + 0.0;
+}
+
+json rounded_array(const std::vector<double>& values) {
+  json out = json::array();
+  for (double v : values) out.push_back(rounded(v));
+  return out;
+}
+
+json exact(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json exact_array(const std::vector<double>& values) {
+  json out = json::array();
+  for (double v : values) out.push_back(exact(v));
+  return out;
+}
+
+json render_trace(const Trace& trace) {
+  json out = json::object();
+  const auto put = [&](const char* name, const std::vector<double>& values) {
+    if (!values.empty()) out[name] = rounded_array(values);
+  };
+  put("alertness", trace.alertness);
+  if (!trace.asleep.empty()) out["asleep"] = trace.asleep;
+  if (!trace.light_lux.empty()) out["light_lux"] = exact_array(trace.light_lux);
+  put("H", trace.H);
+  put("H_plus", trace.H_plus);
+  put("H_minus", trace.H_minus);
+  put("Vm", trace.Vm);
+  put("Vv", trace.Vv);
+  put("x", trace.x);
+  put("xc", trace.xc);
+  put("n", trace.n);
+  put("Dv", trace.Dv);
+  put("phase", trace.phase);
+  put("vas", trace.vas);
+  put("sss", trace.sss);
+  put("W", trace.W);
+  return out;
+}
+
+json render_summary(const Summary& s) {
+  return {{"cumulative_alertness", rounded(s.cumulative_alertness)},
+          {"shift_alertness", rounded(s.shift_alertness)},
+          {"shift_hours", rounded(s.shift_hours)},
+          {"mean_alertness_on_shift", rounded(s.mean_alertness_on_shift)},
+          {"min_alertness_on_shift", rounded(s.min_alertness_on_shift)},
+          {"sleep_hours", rounded(s.sleep_hours)},
+          {"sleep_episodes", s.sleep_episodes},
+          {"model_steps", s.model_steps},
+          {"rhs_evaluations", s.rhs_evaluations}};
+}
+
+}  // namespace
+
+json render_simulation_response(const SimulationRequest& request, const SimulationResult& result,
+                                const std::optional<Calibration>& calibration) {
+  const auto iso = [&](double hours) {
+    return format_iso_time(request.start_unix + hours * 3600.0, request.offset_minutes);
+  };
+  json episodes = json::array();
+  for (const SleepEpisode& e : result.sleep_episodes) episodes.push_back({{"start", iso(e.start)}, {"end", iso(e.end)}});
+
+  json out = {{"model", model_to_name(request.model)},
+              {"start", iso(0.0)},
+              {"end", iso(request.scenario.duration_hours)},
+              {"step_minutes", rounded(request.output_step_hours * 60.0)},
+              {"trace", render_trace(result.trace)},
+              {"sleep_episodes", episodes},
+              {"summary", render_summary(result.summary)},
+              {"entrainment",
+               {{"days", result.entrainment.days},
+                {"residual", exact(result.entrainment.residual)},
+                {"converged", result.entrainment.converged}}},
+              {"predictions_note", kPredictionsNote}};
+  if (calibration)
+    out["calibration"] = {{"theta1", exact(calibration->theta1)},
+                          {"theta2", exact(calibration->theta2)},
+                          {"nmse", exact(calibration->nmse)},
+                          {"n", calibration->n}};
+  return out;
+}
+
+}  // namespace vigil::api

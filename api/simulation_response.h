@@ -1,0 +1,32 @@
+// The simulation response: a SimulationResult written back in the request's terms (ISO-8601 times
+// in the start's offset, model wire names).
+//
+// {
+//   "model", "start", "end", "step_minutes",
+//   "trace": {"alertness", "asleep", "light_lux", "H", ...},   one entry per sample, sample i at
+//            start + i * step_minutes; only the quantities the model has; NaN -> null;
+//            values rounded to 1e-6 except light_lux (exact) and asleep (0|1)
+//   "sleep_episodes": [{"start", "end"}],                      rounded to the second
+//   "summary": {"cumulative_alertness", "shift_alertness", "shift_hours", "mean_alertness_on_shift",
+//               "min_alertness_on_shift", "sleep_hours", "sleep_episodes", "model_steps",
+//               "rhs_evaluations"},                            mean/min null without shifts
+//   "entrainment": {"days", "residual", "converged"},
+//   "calibration": {"theta1", "theta2", "nmse", "n"},          only with observations
+//   "predictions_note": "..."
+// }
+#pragma once
+
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "api/simulation_request.h"
+#include "core/calibration.h"
+#include "core/simulation.h"
+
+namespace vigil::api {
+
+nlohmann::json render_simulation_response(const SimulationRequest& request, const SimulationResult& result,
+                                          const std::optional<Calibration>& calibration);
+
+}  // namespace vigil::api

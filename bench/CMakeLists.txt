@@ -1,0 +1,2 @@
+add_executable(vigil_bench bench_models.cpp)
+target_link_libraries(vigil_bench PRIVATE vigil_core)

@@ -1,0 +1,74 @@
+// The hybrid PR model of the paper (section "Proposed Model"): the JFK pacemaker and the PR
+// homeostat H as continuous states, the sleep state beta as a discrete one, and V_m given by the
+// sleep branch (beta = 1) or the smoothed forced-wake branch (beta = 0) of the fast subsystem.
+// Spontaneous sleep starts at H = H+ (D_v = 2.46) and ends at H = H- (D_v = 1.45).
+#pragma once
+
+#include <array>
+
+#include "core/circadian.h"
+#include "core/fast_subsystem.h"
+#include "core/simulation.h"
+#include "core/trace_builder.h"
+
+namespace vigil {
+
+struct HybridPrModel {
+  static constexpr int kStates = 4;  // x, x_c, n, H
+  using State = std::array<double, kStates>;
+
+  CircadianModel circadian;
+  params::PhillipsRobinson pr;
+  params::SleepDriveLevels levels;
+  const FastSubsystem* fast;
+
+  explicit HybridPrModel(double tau_hours, const FastSubsystem& fs = default_fast_subsystem())
+      : circadian({}, tau_hours), pr(fs.pr()), levels(fs.levels()), fast(&fs) {}
+
+  double alpha(double lux) const { return circadian.alpha(lux); }
+
+  double drive(const State& X) const {
+    return -pr.nu_vc * circadian_drive(X[0], X[1], pr) + pr.nu_vh * X[3] + pr.A_v;
+  }
+  double membrane(double Dv, int beta) const {
+    return (beta ? fast->sleep(Dv) : fast->forced_wake(Dv)).Vm;
+  }
+
+  // Writes dX/dt and returns the alertness A(X), which the driver integrates alongside.
+  double rates(const State& X, int beta, double alpha_I, State& out) const {
+    const CircadianRates c = circadian.rates(X[0], X[1], X[2], alpha_I, beta);
+    const double Dv = drive(X);
+    const double Q = beta ? fast->sleep_rate_value(Dv) : fast->forced_wake_rate_value(Dv);
+    out = {c.dx, c.dxc, c.dn, (-X[3] + pr.mu_H * Q) / pr.chi};
+    return beta ? 0.0 : (levels.sleep_threshold - Dv) / pr.nu_vh;
+  }
+
+  // A = (1 - beta)(H+ - H) = (1 - beta)(2.46 - D_v) / nu_vh.
+  double alertness(const State& X, int beta) const {
+    return beta ? 0.0 : (levels.sleep_threshold - drive(X)) / pr.nu_vh;
+  }
+
+  double switch_function(const State& X, int beta) const {
+    const double Dv = drive(X);
+    return beta ? levels.wake_threshold - Dv : Dv - levels.sleep_threshold;
+  }
+
+  void on_wake(State&) const {}
+
+  ModelSample sample(const State& X, int beta) const {
+    ModelSample s;
+    s.asleep = beta;
+    s.x = X[0];
+    s.xc = X[1];
+    s.n = X[2];
+    s.H = X[3];
+    s.alertness = alertness(X, beta);
+    s.Vm = membrane(drive(X), beta);
+    return s;
+  }
+
+  // A start state for entrainment: roughly the reference solution at 06:00, awake.
+  static State initial_guess() { return {-0.5, -1.0, 0.0, 13.0}; }
+};
+
+}  // namespace vigil

@@ -1,0 +1,57 @@
+// What one simulation is asked to do, in the core's own terms: hours since the start of the
+// horizon, no calendar and no JSON. The api/ layer converts ISO-8601 requests into a Scenario.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "core/parameters.h"
+
+namespace vigil {
+
+// A half-open time interval [start, end) in hours since the start of the horizon.
+struct Interval {
+  double start = 0.0;
+  double end = 0.0;
+  double length() const { return end - start; }
+  bool contains(double t) const { return t >= start && t < end; }
+};
+
+// Constant illuminance on an interval, overriding the habitual daily light there.
+struct LightSegment {
+  double start = 0.0;
+  double end = 0.0;
+  double lux = 0.0;
+};
+
+// A daily light pattern on the local wall clock: `lux` from `on_hour` to `off_hour`, 0 otherwise.
+// on_hour > off_hour wraps over midnight (e.g. 20:00-08:00 for a night worker's habit).
+struct DailyLight {
+  double on_hour = params::kReferenceLightOnHour;
+  double off_hour = params::kReferenceLightOffHour;
+  double lux = params::kReferenceLux;
+
+  bool is_on(double clock_hour) const;
+  double lux_at_clock(double clock_hour) const { return is_on(clock_hour) ? lux : 0.0; }
+};
+
+enum class ModelKind { kHybridPr, kFullPr, kThreeProcess };
+
+struct Scenario {
+  double duration_hours = 0.0;       // horizon length [h]
+  double clock_hour_at_start = 0.0;  // local wall-clock time of t = 0, in [0, 24) [h]
+  DailyLight habitual_light;         // entrains the start state and fills the horizon's light
+  std::vector<LightSegment> light;   // overrides, sorted by start, non-overlapping
+  std::vector<Interval> shifts;      // required wakefulness, sorted, non-overlapping
+  // Explicit sleep episodes (sorted, non-overlapping, outside shifts). nullopt: the model decides
+  // sleep spontaneously; an empty vector: the subject never sleeps.
+  std::optional<std::vector<Interval>> sleep;
+  double tau_hours = 24.2;           // intrinsic circadian period [h]
+
+  // Illuminance at time t [lux]: an override if one covers t, else the habitual light.
+  double lux_at(double t) const;
+  double clock_hour(double t) const;
+  bool in_shift(double t) const;
+};
+
+}  // namespace vigil

@@ -1,0 +1,48 @@
+// Turns model states at the sample times into a Trace, so that every model derives H+, H-, the
+// circadian phase and the VAS/SSS predictions the same way.
+#pragma once
+
+#include <cmath>
+
+#include "core/parameters.h"
+#include "core/simulation.h"
+
+namespace vigil {
+
+// One sample of whichever model ran. Fields a model lacks stay NaN and are not recorded.
+struct ModelSample {
+  double t = 0.0;
+  double lux = 0.0;
+  int asleep = 0;
+  double x = 0.0, xc = 0.0, n = 0.0, H = 0.0;
+  double alertness = 0.0;
+  double Vm = NAN, Vv = NAN;  // PR models
+  double W = NAN;             // three-process model
+};
+
+class TraceBuilder {
+ public:
+  explicit TraceBuilder(ModelKind model, const params::PhillipsRobinson& pr = {},
+                        const params::SleepDriveLevels& levels = {});
+  void add(const ModelSample& s);
+  // Unwraps the phase and fills the VAS/SSS predictions; returns the finished trace.
+  Trace finish();
+
+ private:
+  ModelKind model_;
+  params::PhillipsRobinson pr_;
+  params::SleepDriveLevels levels_;
+  Trace trace_;
+};
+
+// H at which the PR sleep drive D_v equals `dv_level` given the circadian state (H+ for 2.46,
+// H- for 1.45, ...): H = (level - A_v + nu_vc C) / nu_vh.
+double homeostat_at_drive(double dv_level, double x, double xc, const params::PhillipsRobinson& pr);
+
+// Sleep drive D_v = -nu_vc C + nu_vh H + A_v [mV].
+double sleep_drive(double H, double x, double xc, const params::PhillipsRobinson& pr);
+
+// The paper's linear fits for the model, clamped to each scale (see params::ScaleFits).
+const params::ScaleFits& scale_fits(ModelKind model);
+
+}  // namespace vigil

@@ -1,0 +1,147 @@
+// Runs the real `vigil` binary, as a user would, and checks exit codes and the problem documents
+// it prints on stderr.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A scratch directory per test case, removed afterwards.
+class Scratch {
+ public:
+  Scratch() : dir_(fs::temp_directory_path() / ("vigil-cli-" + std::to_string(::getpid()) + "-" +
+                                                 std::to_string(counter_++))) {
+    fs::create_directories(dir_);
+  }
+  ~Scratch() { fs::remove_all(dir_); }
+  fs::path write(const std::string& name, const std::string& text) const {
+    const fs::path p = dir_ / name;
+    std::ofstream(p) << text;
+    return p;
+  }
+  // Runs `vigil <args>` through the shell with stdout and stderr captured in files.
+  Run vigil(const std::string& args) const {
+    const std::string cmd = std::string("'") + VIGIL_BINARY + "' " + args + " >'" + (dir_ / "out").string() +
+                            "' 2>'" + (dir_ / "err").string() + "'";
+    const int status = std::system(cmd.c_str());
+    Run r;
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = slurp(dir_ / "out");
+    r.err = slurp(dir_ / "err");
+    return r;
+  }
+
+ private:
+  static inline int counter_ = 0;
+  fs::path dir_;
+};
+
+// Appends rather than `"'" + s + "'"`, which trips GCC 12's false -Wrestrict warning.
+std::string quoted(const fs::path& p) {
+  std::string q = "'";
+  q += p.string();
+  q += '\'';
+  return q;
+}
+
+const char* kValidSmall = R"({"start": "2026-03-02T00:00:00+01:00", "end": "2026-03-02T12:00:00+01:00",
+  "step_minutes": 60, "sleep": [{"start": "2026-03-02T00:00:00+01:00", "end": "2026-03-02T07:00:00+01:00"}]})";
+
+}  // namespace
+
+TEST_CASE("vigil simulate: malformed JSON exits 2 with a malformed-json problem", "[cli]") {
+  Scratch s;
+  const Run r = s.vigil("simulate " + quoted(s.write("bad.json", R"({"start": "2026-03-02T00:00:00Z",)")));
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.empty());
+  const json p = json::parse(r.err);
+  CHECK(p["type"] == "https://vigil.dev/problems/malformed-json");
+  CHECK(p["status"] == 400);
+  CHECK(p["errors"][0]["pointer"] == "");
+
+  const Run huge = s.vigil("simulate " + quoted(s.write("huge.json", R"({"tau_hours": 1e999})")));
+  CHECK(huge.exit_code == 2);
+  CHECK(json::parse(huge.err)["type"] == "https://vigil.dev/problems/malformed-json");
+}
+
+TEST_CASE("vigil simulate: a missing field exits 2 naming it", "[cli]") {
+  Scratch s;
+  const Run r = s.vigil("simulate " + quoted(s.write("req.json", R"({"end": "2026-03-02T12:00:00+01:00"})")));
+  CHECK(r.exit_code == 2);
+  const json p = json::parse(r.err);
+  CHECK(p["type"] == "https://vigil.dev/problems/invalid-request");
+  CHECK(p["status"] == 422);
+  REQUIRE(p["errors"].size() == 1);
+  CHECK(p["errors"][0]["pointer"] == "/start");
+}
+
+TEST_CASE("vigil simulate: end before start exits 2 naming /end, read from stdin", "[cli]") {
+  Scratch s;
+  const fs::path req = s.write("req.json", R"({"start": "2026-03-02T12:00:00+01:00", "end": "2026-03-02T11:00:00+01:00"})");
+  const Run r = s.vigil("simulate - < " + quoted(req));
+  CHECK(r.exit_code == 2);
+  CHECK(json::parse(r.err)["errors"][0]["pointer"] == "/end");
+}
+
+TEST_CASE("vigil simulate: an unreadable file exits 2 naming the file", "[cli]") {
+  Scratch s;
+  const Run r = s.vigil("simulate /nonexistent/vigil-request.json");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.err, Catch::Contains("/nonexistent/vigil-request.json"));
+}
+
+TEST_CASE("vigil simulate: a valid request exits 0 with the result on stdout", "[cli]") {
+  Scratch s;
+  const Run r = s.vigil("simulate --pretty " + quoted(s.write("req.json", kValidSmall)));
+  CHECK(r.exit_code == 0);
+  CHECK(r.err.empty());
+  CHECK_THAT(r.out, Catch::Contains("\n  \"model\": \"hybrid_pr\""));  // --pretty indents
+  const json out = json::parse(r.out);
+  CHECK(out["start"] == "2026-03-02T00:00:00+01:00");
+  CHECK(out["trace"]["alertness"].size() == 13);
+  CHECK(out["trace"]["asleep"][0] == 1);
+  CHECK(out["trace"]["asleep"][8] == 0);
+}
+
+TEST_CASE("vigil simulate: the shipped examples run", "[cli]") {
+  Scratch s;
+  for (const char* name : {"simulate-night-shifts.json", "simulate-schedule.json"}) {
+    const Run r = s.vigil("simulate " + quoted(fs::path(VIGIL_SOURCE_DIR) / "examples" / name));
+    INFO(name << ": " << r.err);
+    CHECK(r.exit_code == 0);
+    const json out = json::parse(r.out);
+    CHECK(out["summary"]["shift_hours"] == 24.0);
+    CHECK(out["sleep_episodes"].size() > 0);
+  }
+}
+
+TEST_CASE("vigil --version and a missing subcommand", "[cli]") {
+  Scratch s;
+  const Run v = s.vigil("--version");
+  CHECK(v.exit_code == 0);
+  CHECK_THAT(v.out, Catch::StartsWith("vigil "));
+  CHECK(s.vigil("").exit_code != 0);
+}
