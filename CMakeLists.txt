@@ -34,6 +34,7 @@ target_link_libraries(vigil_api PUBLIC vigil_core nlohmann_json::nlohmann_json)
 file(GLOB VIGIL_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/*.cpp)
 add_executable(vigil ${VIGIL_SERVER_SOURCES})
 target_link_libraries(vigil PRIVATE vigil_api CLI11::CLI11)
+target_compile_definitions(vigil PRIVATE VIGIL_VERSION="${PROJECT_VERSION}")
 
 if(VIGIL_BUILD_TESTS)
   enable_testing()

@@ -30,6 +30,19 @@ int main() {
     std::printf("%-8s %-15s %10d %10.3f %11.2fx\n", "", "three_process", tp.steps, tp.median_ms,
                 tp.median_ms / hy.median_ms);
 
+    // The hybrid model is non-stiff: a 10-minute RK4 step (switches still located inside the step)
+    // keeps it close to the 1-minute solution at a tenth of the cost.
+    SimulationOptions coarse = o;
+    coarse.model_step_hours = 10.0 / 60.0;
+    const HorizonCost hy10 = measure_horizon_cost(ModelKind::kHybridPr, s, coarse, reps);
+    const SimulationResult h1 = simulate(ModelKind::kHybridPr, s, o);
+    const SimulationResult h10 = simulate(ModelKind::kHybridPr, s, coarse);
+    std::printf("%-8s %-15s %10d %10.3f %11.1fx  (full PR / this: %.0fx; cumulative alertness "
+                "%.3f vs %.3f at 1 min)\n",
+                "", "hybrid_pr 10min", hy10.steps, hy10.median_ms, hy10.median_ms / hy.median_ms,
+                full.median_ms / hy10.median_ms, h10.summary.cumulative_alertness,
+                h1.summary.cumulative_alertness);
+
     // Agreement of the hybrid with the full model on the same horizon, 1-minute samples.
     SimulationOptions fine = o;
     fine.output_step_hours = 1.0 / 60.0;

@@ -478,6 +478,8 @@ SimulationResult Runner::run(const FullPrState& initial, FullPrState* final_stat
   if (record_ && opt_.keep_dense) step_end(0.0, y, false);  // dense trajectory starts at t = 0
 
   double t = 0.0;
+  double last_root_t = -1.0;
+  int stalled_roots = 0;
   for (size_t p = 0; p + 1 < pieces.size(); ++p) {
     const double a = pieces[p];
     const double b = pieces[p + 1];
@@ -538,6 +540,15 @@ SimulationResult Runner::run(const FullPrState& initial, FullPrState* final_stat
       if (shift) res.summary.shift_alertness += y[kQuad];
       t = root ? tret : b;
       if (!root) break;
+      // Mode switches that keep re-triggering at the same instant would never let time advance.
+      stalled_roots = tret - last_root_t < kTimeEps ? stalled_roots + 1 : 0;
+      last_root_t = tret;
+      if (stalled_roots > 10) {
+        res.status = SimulationStatus::kSolverFailure;
+        res.message = "full PR: sleep/wake events chatter at t = " + std::to_string(tret) + " h";
+        finish(false, y);
+        return res;
+      }
 
       int found[2] = {0, 0};
       CVodeGetRootInfo(cv_.mem, found);

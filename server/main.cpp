@@ -2,11 +2,12 @@
 // so that scripts get exactly what the HTTP server will later answer.
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
-#include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -18,34 +19,39 @@
 
 namespace {
 
-// Keep in step with project(vigil VERSION ...) in CMakeLists.txt.
-constexpr const char* kVersion = "0.1.0";
+// From project(vigil VERSION ...) in CMakeLists.txt.
+constexpr const char* kVersion = VIGIL_VERSION;
 
 constexpr int kExitInvalidInput = 2;
 constexpr int kExitSolverFailure = 3;
 
-std::optional<std::string> read_input(const std::string& path) {
+// The request file could not be read: a usage error, reported as plain text naming the file.
+struct UnreadableInput : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+std::string read_input(const std::string& path) {
   if (path == "-") return std::string(std::istreambuf_iterator<char>(std::cin), {});
+  // A directory opens fine and reads as empty, which would be misreported as malformed JSON.
+  if (std::filesystem::is_directory(path)) throw UnreadableInput("cannot read " + path + ": is a directory");
   std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
+  if (!in) throw UnreadableInput("cannot read " + path + ": " + std::strerror(errno));
   std::ostringstream text;
   text << in.rdbuf();
-  if (in.bad()) return std::nullopt;
+  if (in.bad()) throw UnreadableInput("cannot read " + path + ": " + std::strerror(errno));
   return text.str();
 }
 
 std::string dump(const nlohmann::json& j, bool pretty) { return pretty ? j.dump(2) : j.dump(); }
 
 int run_simulate(const std::string& path, bool pretty) {
-  const std::optional<std::string> text = read_input(path);
-  if (!text) {
-    std::cerr << "vigil: cannot read " << (path == "-" ? "standard input" : path) << ": "
-              << std::strerror(errno) << "\n";
-    return kExitInvalidInput;
-  }
   try {
-    std::cout << dump(vigil::api::run_simulation(vigil::api::parse_json_text(*text)), pretty) << "\n";
+    const std::string text = read_input(path);
+    std::cout << dump(vigil::api::run_simulation(vigil::api::parse_json_text(text)), pretty) << "\n";
     return 0;
+  } catch (const UnreadableInput& e) {
+    std::cerr << "vigil: " << e.what() << "\n";
+    return kExitInvalidInput;
   } catch (const vigil::api::ProblemError& problem) {
     std::cerr << dump(problem.to_json(), pretty) << "\n";
     return problem.status() >= 500 ? kExitSolverFailure : kExitInvalidInput;
