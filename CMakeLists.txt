@@ -17,6 +17,10 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# The models' hot loops gain ~10% from -O3; nothing reads errno after a math call, so libm may
+# inline exp/log/pow without setting it.
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+add_compile_options(-fno-math-errno)
 
 # core/: the science. No HTTP, no JSON.
 file(GLOB VIGIL_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/*.cpp)

@@ -193,6 +193,12 @@ components:
             nmse: {type: number, description: "the paper's weighted sum of squared residuals"}
             'n': {type: integer}
         predictions_note: {type: string}
+        warnings:
+          type: array
+          description: |
+            Present when a result needs a caveat, e.g. the habitual light does not entrain the
+            worker's tau_hours (no periodic start state exists; entrainment.converged is false).
+          items: {type: string}
     Problem:
       type: object
       description: RFC 9457 problem details.

@@ -94,6 +94,15 @@ json render_simulation_response(const SimulationRequest& request, const Simulati
                 {"residual", exact(result.entrainment.residual)},
                 {"converged", result.entrainment.converged}}},
               {"predictions_note", kPredictionsNote}};
+  if (!result.entrainment.converged) {
+    // Outside the model's range of entrainment (e.g. tau far from 24 h under dim habitual light)
+    // no periodic solution exists; the start state is where the daily iteration stopped.
+    out["warnings"] = json::array(
+        {"the habitual light does not entrain this worker (tau_hours " +
+         std::to_string(request.scenario.tau_hours) + "): no daily state repeated within " +
+         std::to_string(result.entrainment.days) +
+         " days, so the start state is the state reached after them (see entrainment.residual)"});
+  }
   if (calibration)
     out["calibration"] = {{"theta1", exact(calibration->theta1)},
                           {"theta2", exact(calibration->theta2)},

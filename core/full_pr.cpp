@@ -328,8 +328,6 @@ void Runner::step_end(double t, const double* y, bool in_shift) {
     d.alertness = A;
     d.asleep = data_.beta;
     d.H = y[kH];
-    d.H_plus = Hp;
-    d.Dv = model_.Dv(y[kX], y[kXc], y[kH]);
     d.x = y[kX];
     d.xc = y[kXc];
     res_->dense.push_back(d);

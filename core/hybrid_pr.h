@@ -56,13 +56,7 @@ struct HybridPrModel {
   void on_wake(State&) const {}
 
   ModelSample sample(const State& X, int beta) const {
-    ModelSample s;
-    s.asleep = beta;
-    s.x = X[0];
-    s.xc = X[1];
-    s.n = X[2];
-    s.H = X[3];
-    s.alertness = alertness(X, beta);
+    ModelSample s = pacemaker_sample(X[0], X[1], X[2], X[3], beta, alertness(X, beta));
     s.Vm = membrane(drive(X), beta);
     return s;
   }

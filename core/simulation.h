@@ -64,11 +64,13 @@ struct Summary {
   long jacobian_evaluations = 0;         // CVODE only
 };
 
+// The state at every model step (SimulationOptions::keep_dense), for evaluating alertness at
+// arbitrary times (calibration observations).
 struct DenseSample {
   double t;
   double alertness;
   int asleep;
-  double H, H_plus, Dv;
+  double H;
   double x, xc;
 };
 

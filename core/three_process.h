@@ -44,14 +44,8 @@ struct ThreeProcessModel {
   void on_wake(State& X) const { X[4] = tp.W_at_wake; }
 
   ModelSample sample(const State& X, int beta) const {
-    ModelSample s;
-    s.asleep = beta;
-    s.x = X[0];
-    s.xc = X[1];
-    s.n = X[2];
-    s.H = X[3];
+    ModelSample s = pacemaker_sample(X[0], X[1], X[2], X[3], beta, alertness(X, beta));
     s.W = X[4];
-    s.alertness = alertness(X, beta);
     return s;
   }
 

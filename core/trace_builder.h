@@ -20,6 +20,19 @@ struct ModelSample {
   double W = NAN;             // three-process model
 };
 
+// The fields every model shares: pacemaker (x, x_c, n), homeostat H, sleep state, alertness.
+inline ModelSample pacemaker_sample(double x, double xc, double n, double H, int beta,
+                                    double alertness) {
+  ModelSample s;
+  s.asleep = beta;
+  s.x = x;
+  s.xc = xc;
+  s.n = n;
+  s.H = H;
+  s.alertness = alertness;
+  return s;
+}
+
 class TraceBuilder {
  public:
   explicit TraceBuilder(ModelKind model, const params::PhillipsRobinson& pr = {},

@@ -64,3 +64,18 @@ TEST_CASE("an undetermined calibration is refused at /observations", "[api][simu
   req["observations"] = {{{"time", "2026-03-02T10:00:00+01:00"}, {"value", 70}}};
   CHECK(first_pointer(req) == "/observations");
 }
+
+TEST_CASE("a worker the habitual light cannot entrain gets a warning, not a silent start state",
+          "[api][core]") {
+  const nlohmann::json request = {{"start", "2026-03-02T06:00:00+00:00"},
+                                  {"end", "2026-03-02T12:00:00+00:00"},
+                                  {"tau_hours", 26.0}};
+  const nlohmann::json out = vigil::api::run_simulation(request);
+  CHECK(out["entrainment"]["converged"] == false);
+  REQUIRE(out.contains("warnings"));
+  CHECK(out["warnings"][0].get<std::string>().find("does not entrain") != std::string::npos);
+  const nlohmann::json ok = vigil::api::run_simulation(
+      {{"start", "2026-03-02T06:00:00+00:00"}, {"end", "2026-03-02T12:00:00+00:00"}});
+  CHECK(ok["entrainment"]["converged"] == true);
+  CHECK_FALSE(ok.contains("warnings"));
+}
