@@ -42,6 +42,34 @@ struct CircadianModel {
     r.dn = 60.0 * (drive - p.gamma * n);
     return r;
   }
+
+  // Jacobian of rates() with respect to (x, x_c, n), row-major J[3*i + j], and the derivative of
+  // the rates with respect to alpha(I) (the light input as the adjoint sees it).
+  void jacobian(double x, double xc, double n, double alpha_I, double beta, double J[9],
+                double d_alpha[3]) const {
+    constexpr double kW = M_PI / 12.0;
+    const double gate = (1.0 - 0.4 * x) * (1.0 - p.k_c * xc);
+    const double u = p.G * alpha_I * (1.0 - beta) * (1.0 - n);
+    const double B = gate * u;
+    const double dB_dx = -0.4 * (1.0 - p.k_c * xc) * u;
+    const double dB_dxc = -p.k_c * (1.0 - 0.4 * x) * u;
+    const double dB_dn = -gate * p.G * alpha_I * (1.0 - beta);
+    const double dB_da = gate * p.G * (1.0 - beta) * (1.0 - n);
+    const double lin = p.q * xc - p.k * x;
+    const double x2 = x * x, x6 = x2 * x2 * x2;
+    J[0] = kW * (p.mu * (1.0 / 3.0 + 4.0 * x2 - 256.0 * 7.0 / 105.0 * x6) + dB_dx);
+    J[1] = kW * (1.0 + dB_dxc);
+    J[2] = kW * dB_dn;
+    J[3] = kW * (-omega_sq - p.k * B + lin * dB_dx);
+    J[4] = kW * (p.q * B + lin * dB_dxc);
+    J[5] = kW * lin * dB_dn;
+    J[6] = 0.0;
+    J[7] = 0.0;
+    J[8] = 60.0 * (-alpha_I * (1.0 - beta) - p.gamma);
+    d_alpha[0] = kW * dB_da;
+    d_alpha[1] = kW * lin * dB_da;
+    d_alpha[2] = 60.0 * (1.0 - beta) * (1.0 - n);
+  }
 };
 
 // C = (1 + c_x x + c_xc x_c) / 2, the circadian term of the PR sleep drive.

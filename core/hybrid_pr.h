@@ -43,6 +43,28 @@ struct HybridPrModel {
     return beta ? 0.0 : (levels.sleep_threshold - Dv) / pr.nu_vh;
   }
 
+  // Jacobian of rates() with respect to X, row-major J[4*i + j], and d(rates)/d(alpha(I)); with
+  // dA/dX, what the optimiser's adjoint (costate) sweep needs.
+  void jacobian(const State& X, int beta, double alpha_I, double J[16], double d_alpha[4],
+                double dA_dX[4]) const {
+    double Jc[9], dc[3];
+    circadian.jacobian(X[0], X[1], X[2], alpha_I, beta, Jc, dc);
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) J[4 * i + j] = Jc[3 * i + j];
+      J[4 * i + 3] = 0.0;
+      d_alpha[i] = dc[i];
+    }
+    const double Dv = drive(X);
+    const double dQ = (beta ? fast->sleep_rate(Dv) : fast->forced_wake_rate(Dv)).dVm_dDv;
+    const double dDv[4] = {-0.5 * pr.nu_vc * pr.c_x, -0.5 * pr.nu_vc * pr.c_xc, 0.0, pr.nu_vh};
+    for (int j = 0; j < 4; ++j) {
+      J[12 + j] = pr.mu_H * dQ * dDv[j] / pr.chi;
+      dA_dX[j] = beta ? 0.0 : -dDv[j] / pr.nu_vh;
+    }
+    J[15] -= 1.0 / pr.chi;
+    d_alpha[3] = 0.0;
+  }
+
   // A = (1 - beta)(H+ - H) = (1 - beta)(2.46 - D_v) / nu_vh.
   double alertness(const State& X, int beta) const {
     return beta ? 0.0 : (levels.sleep_threshold - drive(X)) / pr.nu_vh;

@@ -138,3 +138,34 @@ TEST_CASE("a personal intrinsic period shifts the entrained schedule", "[hybrid]
   // A longer intrinsic period entrains later (a later chronotype).
   CHECK(slow.sleep_episodes[1].start > fast.sleep_episodes[1].start + 0.25);
 }
+
+TEST_CASE("the hybrid model's analytic Jacobian matches central finite differences", "[hybrid]") {
+  const HybridPrModel m(24.2);
+  const double alpha = m.alpha(150.0);
+  // States on the sleep branch, the bistable wake branch, the smoothing band and the ghost.
+  const HybridPrModel::State states[] = {
+      {-0.5, -1.0, 0.3, 13.0}, {0.8, 0.4, 0.1, 14.5}, {-1.0, 0.2, 0.6, 16.0},
+      {0.2, -0.9, 0.0, 12.4}, {0.0, 0.0, 0.2, 14.35}};  // D_v = 1.65, 1.79, 5.68, 0.12, 2.61
+  for (const auto& X : states) {
+    for (int beta : {0, 1}) {
+      double J[16], da[4], dA[4];
+      m.jacobian(X, beta, alpha, J, da, dA);
+      for (int j = 0; j < 4; ++j) {
+        const double h = 1e-6;
+        auto Xp = X, Xm = X;
+        Xp[j] += h;
+        Xm[j] -= h;
+        HybridPrModel::State fp, fm;
+        const double Ap = m.rates(Xp, beta, alpha, fp), Am = m.rates(Xm, beta, alpha, fm);
+        for (int i = 0; i < 4; ++i)
+          CHECK(J[4 * i + j] == Approx((fp[i] - fm[i]) / (2 * h)).margin(1e-6).epsilon(1e-5));
+        CHECK(dA[j] == Approx((Ap - Am) / (2 * h)).margin(1e-9));
+      }
+      HybridPrModel::State fp, fm;
+      m.rates(X, beta, alpha * (1 + 1e-6), fp);
+      m.rates(X, beta, alpha * (1 - 1e-6), fm);
+      for (int i = 0; i < 4; ++i)
+        CHECK(da[i] == Approx((fp[i] - fm[i]) / (2e-6 * alpha)).margin(1e-6).epsilon(1e-5));
+    }
+  }
+}
