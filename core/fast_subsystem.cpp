@@ -240,19 +240,14 @@ BranchValue FastSubsystem::forced_wake_smoothed_exact(double Dv) const {
 
 BranchValue FastSubsystem::interpolate(const std::vector<double>& v, const std::vector<double>& d,
                                        double Dv) const {
-  const double s = (Dv - grid_lo_) / grid_h_;
-  int i = static_cast<int>(s);
-  i = std::clamp(i, 0, grid_n_ - 2);
-  const double t = s - i, h = grid_h_;
-  const double t2 = t * t, t3 = t2 * t;
-  const double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + t, h01 = -2 * t3 + 3 * t2,
-               h11 = t3 - t2;
-  const double vm = h00 * v[i] + h10 * h * d[i] + h01 * v[i + 1] + h11 * h * d[i + 1];
+  // Callers keep grid_lo_ <= Dv < grid_hi_, as for interpolate_value.
+  const double s = (Dv - grid_lo_) * inv_h_;
+  const int i = static_cast<int>(s);
+  const double t = s - i, t2 = t * t;
   const double dh00 = 6 * t2 - 6 * t, dh10 = 3 * t2 - 4 * t + 1, dh01 = -6 * t2 + 6 * t,
                dh11 = 3 * t2 - 2 * t;
-  const double slope =
-      (dh00 * v[i] + dh01 * v[i + 1]) / h + dh10 * d[i] + dh11 * d[i + 1];
-  return {vm, slope};
+  const double slope = (dh00 * v[i] + dh01 * v[i + 1]) * inv_h_ + dh10 * d[i] + dh11 * d[i + 1];
+  return {interpolate_value(v, d, Dv), slope};
 }
 
 

@@ -40,7 +40,6 @@ HorizonCost switched_cost(ModelKind kind, const Model& model, const Scenario& s,
     TraceBuilder builder(kind);
     SwitchedRk4<Model> driver(model, s, o);
     driver.run(e.start, &r, &builder);
-    r.summary.rhs_evaluations = driver.rhs_evaluations();
     return r;
   });
 }

@@ -24,21 +24,11 @@ SimulationResult simulate_switched(ModelKind kind, const Model& model, const Sce
   TraceBuilder builder(kind);
   SwitchedRk4<Model> driver(model, scenario, options);
   driver.run(e.start, &r, &builder);
-  r.summary.rhs_evaluations = driver.rhs_evaluations();
   r.trace = builder.finish();
   return r;
 }
 
 }  // namespace
-
-const char* model_name(ModelKind model) {
-  switch (model) {
-    case ModelKind::kHybridPr: return "hybrid_pr";
-    case ModelKind::kFullPr: return "full_pr";
-    case ModelKind::kThreeProcess: return "three_process";
-  }
-  return "unknown";
-}
 
 SimulationResult simulate(ModelKind model, const Scenario& scenario,
                           const SimulationOptions& options) {

@@ -96,6 +96,4 @@ struct SimulationResult {
 SimulationResult simulate(ModelKind model, const Scenario& scenario,
                           const SimulationOptions& options = {});
 
-const char* model_name(ModelKind model);
-
 }  // namespace vigil

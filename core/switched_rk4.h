@@ -143,13 +143,12 @@ class SwitchedRk4 {
           sum.shift_hours > 0 ? sum.shift_alertness / sum.shift_hours
                               : std::numeric_limits<double>::quiet_NaN();
       if (sum.shift_hours <= 0) sum.min_alertness_on_shift = std::numeric_limits<double>::quiet_NaN();
+      sum.rhs_evaluations = rhs_evals_;
       result->summary = sum;
       result->sleep_episodes = episodes_;
     }
     return {X, beta};
   }
-
-  long rhs_evaluations() const { return rhs_evals_; }
 
  private:
   void set_beta(State& X, int& beta, int want, double t) {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <string>
 
+#include "api/model_name.h"
 #include "core/fast_subsystem.h"
 #include "core/model_cost.h"
 #include "core/simulation.h"
@@ -165,7 +166,7 @@ int run_reproduce(std::ostream& out) {
     s.clock_hour_at_start = 6.0;
     const HorizonCost c = measure_horizon_cost(m.k, s, SimulationOptions{}, 5);
     std::snprintf(buf, sizeof buf, "%-16s %-7s %-11s %-9s %10d %12ld %10ld %10.2f\n",
-                  model_name(m.k), m.states, m.dyn, m.stiff, c.steps, c.rhs_evaluations,
+                  std::string(api::model_to_name(m.k)).c_str(), m.states, m.dyn, m.stiff, c.steps, c.rhs_evaluations,
                   c.jacobian_evaluations, c.median_ms);
     out << buf;
   }
