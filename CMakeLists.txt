@@ -15,6 +15,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(NLopt REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # The models' hot loops gain ~10% from -O3; nothing reads errno after a math call, so libm may
@@ -27,7 +28,8 @@ file(GLOB VIGIL_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/*.cpp)
 add_library(vigil_core STATIC ${VIGIL_CORE_SOURCES})
 target_include_directories(vigil_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vigil_core PUBLIC Eigen3::Eigen SUNDIALS::cvode SUNDIALS::nvecserial
-                                        SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense)
+                                        SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense
+                                        NLopt::nlopt)
 
 # api/: JSON <-> core types, validation, rendering. Shared by the CLI and (later) the HTTP server.
 file(GLOB VIGIL_API_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/api/*.cpp)

@@ -8,6 +8,13 @@
 
 namespace vigil::api {
 
+// Model outputs carry far more digits than their accuracy; 1e-6 keeps the JSON compact. Adding 0.0
+// turns a rounded -0.0 into 0.
+nlohmann::json rounded_output(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  return std::round(v * 1e6) / 1e6 + 0.0;
+}
+
 namespace {
 
 using nlohmann::json;
@@ -15,12 +22,7 @@ using nlohmann::json;
 constexpr std::string_view kPredictionsNote =
     "vas and sss are model predictions from the paper's fitted linear maps, clamped to each scale";
 
-// Model outputs carry far more digits than their accuracy; 1e-6 keeps the JSON compact. Adding 0.0
-// turns a rounded -0.0 into 0.
-json rounded(double v) {
-  if (!std::isfinite(v)) return nullptr;
-  return std::round(v * 1e6) / 1e6 + 0.0;
-}
+json rounded(double v) { return rounded_output(v); }
 
 json rounded_array(const std::vector<double>& values) {
   json out = json::array();

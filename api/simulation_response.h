@@ -26,6 +26,9 @@
 
 namespace vigil::api {
 
+// A model output as every response writes it: rounded to 1e-6, NaN and infinities as null.
+nlohmann::json rounded_output(double v);
+
 nlohmann::json render_simulation_response(const SimulationRequest& request, const SimulationResult& result,
                                           const std::optional<Calibration>& calibration);
 

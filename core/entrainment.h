@@ -5,7 +5,10 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <map>
+#include <mutex>
 
 #include "core/scenario.h"
 #include "core/simulation.h"
@@ -53,6 +56,36 @@ Entrained<Model> entrain(const Model& model, const DailyLight& light, double clo
       break;
     }
   }
+  return e;
+}
+
+}  // namespace vigil
+
+namespace vigil {
+
+// entrain() with a process-wide memo: the start state depends only on (light, clock hour, tau,
+// step), and a service plans many workers with the same habitual light. Each entrainment costs
+// tens of milliseconds; a lookup costs a mutex. Bounded: the memo is cleared when it grows past
+// kEntrainmentMemoSize entries.
+inline constexpr size_t kEntrainmentMemoSize = 4096;
+
+template <class Model>
+Entrained<Model> entrain_memoised(const Model& model, double tau_hours, const DailyLight& light,
+                                  double clock_hour, const SimulationOptions& options) {
+  using Key = std::array<double, 6>;
+  static std::mutex mutex;
+  static std::map<Key, Entrained<Model>> memo;
+  const Key key{light.on_hour, light.off_hour, light.lux, clock_hour, tau_hours,
+                options.model_step_hours};
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = memo.find(key);
+    if (it != memo.end()) return it->second;
+  }
+  Entrained<Model> e = entrain(model, light, clock_hour, options);
+  std::lock_guard<std::mutex> lock(mutex);
+  if (memo.size() >= kEntrainmentMemoSize) memo.clear();
+  memo.emplace(key, e);
   return e;
 }
 

@@ -18,8 +18,8 @@ SimulationResult simulate_switched(ModelKind kind, const Model& model, const Sce
                                    const SimulationOptions& options) {
   SimulationResult r;
   r.model = kind;
-  const Entrained<Model> e =
-      entrain(model, scenario.habitual_light, scenario.clock_hour_at_start, options);
+  const Entrained<Model> e = entrain_memoised(model, scenario.tau_hours, scenario.habitual_light,
+                                              scenario.clock_hour_at_start, options);
   r.entrainment = e.report;
   TraceBuilder builder(kind);
   SwitchedRk4<Model> driver(model, scenario, options);

@@ -22,6 +22,9 @@ struct SimulationOptions {
   double cvode_atol = 1e-8;
   // Also record the dense internal trajectory (every model step) in SimulationResult::dense.
   bool keep_dense = false;
+  // The summary's alertness integrals and shift figures count only from this time on [h] (a plan's
+  // preparation days precede its objective window). Hybrid and three-process models; a knot.
+  double summary_from_hours = 0.0;
 };
 
 // How the start state was entrained to the habitual light (see core/entrainment.h).

@@ -52,7 +52,8 @@ class SwitchedRk4 {
                          TraceBuilder* builder) {
     const double T = s_.duration_hours;
     const TimeGrid grid = build_time_grid(s_, o_.model_step_hours,
-                                          builder ? o_.output_step_hours : T + 1.0);
+                                          builder ? o_.output_step_hours : T + 1.0,
+                                          o_.summary_from_hours);
     State X = start.state;
     int beta = start.beta;
     Summary& sum = summary_;
@@ -77,6 +78,7 @@ class SwitchedRk4 {
       const double t_next = last ? t : grid.knots[k + 1];
       const double mid = 0.5 * (t + t_next);
       const bool shift = !last && shifts.contains(mid);
+      const bool counted = t >= o_.summary_from_hours - 1e-9;
       while (next_change < grid.light_changes.size() && grid.light_changes[next_change] <= mid) {
         ++next_change;
         light_dirty = true;
@@ -104,7 +106,7 @@ class SwitchedRk4 {
         ++next_sample;
       }
       // The alertness at a shift's knots, its end included, bounds the on-shift minimum.
-      if (shift || previous_was_shift) {
+      if ((shift || previous_was_shift) && counted) {
         sum.min_alertness_on_shift = std::min(sum.min_alertness_on_shift, m_.alertness(X, beta));
       }
       previous_was_shift = shift;
@@ -120,8 +122,8 @@ class SwitchedRk4 {
         if (spontaneous && m_.switch_function(Y, beta) >= 0 && m_.switch_function(X, beta) < 0) {
           const double theta = locate_switch(X, beta, alpha_I, h);
           Y = step(X, beta, alpha_I, theta * h, &quad);
-          accumulate(quad, theta * h, shift);
-          if (shift) sum.min_alertness_on_shift =
+          if (counted) accumulate(quad, theta * h, shift);
+          if (shift && counted) sum.min_alertness_on_shift =
                          std::min(sum.min_alertness_on_shift, m_.alertness(Y, beta));
           X = Y;
           tc += theta * h;
@@ -129,7 +131,7 @@ class SwitchedRk4 {
           if (theta >= 1.0) break;
           continue;
         }
-        accumulate(quad, h, shift);
+        if (counted) accumulate(quad, h, shift);
         X = Y;
         tc = t_next;
       }

@@ -27,7 +27,8 @@ std::vector<double> light_change_times(const Scenario& s) {
   return out;
 }
 
-TimeGrid build_time_grid(const Scenario& s, double model_step, double output_step) {
+TimeGrid build_time_grid(const Scenario& s, double model_step, double output_step,
+                         double extra_knot) {
   const double T = s.duration_hours;
   TimeGrid g;
   g.light_changes = light_change_times(s);
@@ -40,6 +41,7 @@ TimeGrid build_time_grid(const Scenario& s, double model_step, double output_ste
   };
   add_intervals(s.shifts);
   if (s.sleep) add_intervals(*s.sleep);
+  if (extra_knot > 0.0 && extra_knot < T) breaks.push_back(extra_knot);
   std::sort(breaks.begin(), breaks.end());
   // Samples and the uniform model grid are generated in order; merging the three sorted sequences
   // avoids sorting thousands of knots (this runs once per simulation, inside the optimiser's loop).

@@ -34,6 +34,8 @@ class IntervalCursor {
 // the override segments.
 std::vector<double> light_change_times(const Scenario& scenario);
 
-TimeGrid build_time_grid(const Scenario& scenario, double model_step, double output_step);
+// `extra_knot` in (0, duration) is added as a knot (e.g. where a summary starts counting).
+TimeGrid build_time_grid(const Scenario& scenario, double model_step, double output_step,
+                         double extra_knot = 0.0);
 
 }  // namespace vigil

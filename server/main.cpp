@@ -13,6 +13,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "api/optimize.h"
 #include "api/problem.h"
 #include "api/simulate.h"
 #include "server/reproduce.h"
@@ -44,10 +45,13 @@ std::string read_input(const std::string& path) {
 
 std::string dump(const nlohmann::json& j, bool pretty) { return pretty ? j.dump(2) : j.dump(); }
 
-int run_simulate(const std::string& path, bool pretty) {
+// Runs one JSON operation of the API on the request read from `path`; prints the result on stdout
+// or the problem document on stderr.
+template <typename Operation>
+int run_operation(const std::string& path, bool pretty, Operation operation) {
   try {
     const std::string text = read_input(path);
-    std::cout << dump(vigil::api::run_simulation(vigil::api::parse_json_text(text)), pretty) << "\n";
+    std::cout << dump(operation(vigil::api::parse_json_text(text)), pretty) << "\n";
     return 0;
   } catch (const UnreadableInput& e) {
     std::cerr << "vigil: " << e.what() << "\n";
@@ -82,13 +86,32 @@ int main(int argc, char** argv) {
   simulate->add_option("FILE", path, "request file, or - for standard input")->capture_default_str();
   simulate->add_flag("--pretty", pretty, "indent the JSON output");
 
+  CLI::App* optimize = app.add_subcommand(
+      "optimize", "Plan light and sleep for one or more workers given as a JSON request; print the plans as JSON.");
+  optimize->footer(
+      "The request names the objective (shift_alertness or cumulative_alertness), the horizon (start,\n"
+      "end: ISO-8601 with offset, whole seconds), the tunable light (max_lux, step_minutes), naps,\n"
+      "preparation_days (planned before the horizon; the plan window, preparation included, is at most\n"
+      "60 days), the method (default or gradient_descent), step_minutes (trace sampling) and the\n"
+      "workers: id, shifts, habitual_light, tau_hours, light_limits; see examples/optimize-*.json.\n"
+      "Each worker's plan holds its light segments and sleep episodes over the plan window, the trace\n"
+      "`vigil simulate` gives for them, a summary over the horizon, the spontaneous, periodic-guess and\n"
+      "CNS baselines, and the optimiser's report. An invalid request prints an RFC 9457 problem\n"
+      "document, naming each bad field by JSON pointer, on stderr.\n"
+      "Exit status: 0 success, 2 invalid request or unreadable file, 3 solver failure.");
+  optimize->add_option("FILE", path, "request file, or - for standard input")->capture_default_str();
+  optimize->add_flag("--pretty", pretty, "indent the JSON output");
+
   CLI::App* reproduce = app.add_subcommand(
       "reproduce", "Print the seed paper's model figures beside vigil's own, as a table.");
 
   CLI11_PARSE(app, argc, argv);
 
   try {
-    if (simulate->parsed()) return run_simulate(path, pretty);
+    if (simulate->parsed())
+      return run_operation(path, pretty, [](const nlohmann::json& r) { return vigil::api::run_simulation(r); });
+    if (optimize->parsed())
+      return run_operation(path, pretty, [](const nlohmann::json& r) { return vigil::api::run_optimization(r); });
     if (reproduce->parsed()) return vigil::run_reproduce(std::cout);
   } catch (const std::exception& e) {
     // A bug, or the machine ran out of memory: say so instead of aborting with a core dump.

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -144,4 +145,79 @@ TEST_CASE("vigil --version and a missing subcommand", "[cli]") {
   CHECK(v.exit_code == 0);
   CHECK_THAT(v.out, Catch::StartsWith("vigil "));
   CHECK(s.vigil("").exit_code != 0);
+}
+
+namespace {
+
+const fs::path kOptimizeExample = fs::path(VIGIL_SOURCE_DIR) / "examples" / "optimize-three-nights.json";
+
+// A plan request whose worker's second shift overlaps the first.
+const char* kOverlappingShifts = R"({
+  "horizon": {"start": "2026-03-02T08:00:00+01:00", "end": "2026-03-05T07:00:00+01:00"},
+  "workers": [{"id": "w1", "shifts": [{"start": "2026-03-02T23:00:00+01:00", "end": "2026-03-03T07:00:00+01:00"},
+                                       {"start": "2026-03-03T06:00:00+01:00", "end": "2026-03-03T09:00:00+01:00"}]}]})";
+
+}  // namespace
+
+TEST_CASE("vigil optimize: an invalid plan request exits 2 with the problem on stderr", "[cli]") {
+  Scratch s;
+  const Run r = s.vigil("optimize " + quoted(s.write("req.json", kOverlappingShifts)));
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.empty());
+  const json p = json::parse(r.err);
+  CHECK(p["type"] == "https://vigil.dev/problems/invalid-request");
+  CHECK(p["status"] == 422);
+  REQUIRE(p["errors"].size() == 1);
+  CHECK(p["errors"][0]["pointer"] == "/workers/0/shifts/1");
+  CHECK(p["errors"][0]["detail"] == "overlaps /workers/0/shifts/0");
+
+  const json bad = {{"horizon", {{"start", "2026-03-02T08:00:00+01:00"}, {"end", "2026-03-02T07:00:00+01:00"}}},
+                    {"method", "newton"},
+                    {"light", {{"max_lux", -1}}},
+                    {"workers", json::array()}};
+  const Run many = s.vigil("optimize - < " + quoted(s.write("bad.json", bad.dump())));
+  CHECK(many.exit_code == 2);
+  const json problem = json::parse(many.err);
+  std::vector<std::string> pointers;
+  for (const json& e : problem["errors"]) pointers.push_back(e["pointer"]);
+  CHECK(pointers == std::vector<std::string>{"/method", "/horizon/end", "/light/max_lux", "/workers"});
+
+  const Run malformed = s.vigil("optimize " + quoted(s.write("m.json", "{\"workers\": [")));
+  CHECK(malformed.exit_code == 2);
+  CHECK(json::parse(malformed.err)["type"] == "https://vigil.dev/problems/malformed-json");
+  CHECK(s.vigil("optimize /nonexistent/plan.json").exit_code == 2);
+}
+
+TEST_CASE("vigil optimize: the example's plan, fed back into vigil simulate, reproduces its trace", "[cli]") {
+  Scratch s;
+  const Run r = s.vigil("optimize --pretty " + quoted(kOptimizeExample));
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.err.empty());
+  CHECK_THAT(r.out, Catch::Contains("\n  \"workers\": ["));  // --pretty indents
+  const json plan = json::parse(r.out);
+  const json request = json::parse(slurp(kOptimizeExample));
+  const json& w = plan["workers"][0];
+  CHECK(w["improvement"]["vs_spontaneous"].get<double>() >= -1e-6);
+
+  json sleep = json::array();
+  for (const json& e : w["sleep_episodes"]) sleep.push_back({{"start", e["start"]}, {"end", e["end"]}});
+  const json& worker = request["workers"][0];
+  const json sim_request = {{"start", plan["window"]["start"]},  {"end", plan["window"]["end"]},
+                            {"shifts", worker["shifts"]},         {"habitual_light", worker["habitual_light"]},
+                            {"tau_hours", worker["tau_hours"]},   {"light", w["light"]},
+                            {"sleep", sleep},                     {"step_minutes", request["step_minutes"]}};
+  const Run sim = s.vigil("simulate - < " + quoted(s.write("sim.json", sim_request.dump())));
+  INFO(sim.err);
+  REQUIRE(sim.exit_code == 0);
+  const json simulated = json::parse(sim.out);
+  for (const auto& [key, values] : simulated["trace"].items()) {
+    INFO("trace." << key);
+    CHECK(w["trace"][key] == values);
+  }
+  for (const char* key : {"cumulative_alertness", "shift_alertness", "mean_alertness_on_shift"}) {
+    INFO(key);
+    CHECK(w["summary"][key].get<double>() ==
+          Approx(simulated["summary"][key].get<double>()).epsilon(1e-6).margin(2e-6));
+  }
 }

@@ -1,0 +1,311 @@
+#include "api/plan_request.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <string>
+
+#include "api/iso_time.h"
+#include "api/problem.h"
+#include "api/request_reader.h"
+
+namespace vigil::api {
+
+namespace {
+
+using nlohmann::json;
+
+constexpr double kSecondsPerDay = 86400.0;
+
+struct Limit {
+  TimedItem interval;
+  double min_lux = 0.0;
+  double max_lux = 0.0;
+};
+
+// Returns whether the objective is valid (or defaulted).
+bool read_objective_and_method(Reader& r, Problems& problems, const json& root, PlanRequest& out) {
+  bool objective_ok = true;
+  const json* v = r.member(root, "", "objective", false);
+  if (v && r.expect(v->is_string(), *v, "/objective", "a string")) {
+    const std::string& name = v->get_ref<const std::string&>();
+    const auto o = objective_from_name(name);
+    if (o) out.objective = *o;
+    else
+      problems.add("/objective",
+                   "unknown objective \"" + name + "\"; expected one of " + std::string(kObjectiveNames));
+    objective_ok = o.has_value();
+  } else if (v) {
+    objective_ok = false;
+  }
+  if (const json* m = r.member(root, "", "method", false); m && r.expect(m->is_string(), *m, "/method", "a string")) {
+    const std::string& name = m->get_ref<const std::string&>();
+    if (const auto method = method_from_name(name)) out.method = *method;
+    else problems.add("/method", "unknown method \"" + name + "\"; expected one of " + std::string(kMethodNames));
+  }
+  return objective_ok;
+}
+
+// The horizon and the preparation days; returns the bounds of the horizon and of the plan window.
+struct Window {
+  TimeBounds horizon;
+  TimeBounds window;
+};
+
+std::optional<Window> read_window(Reader& r, Problems& problems, const json& root, PlanRequest& out) {
+  std::optional<int> days = 0;
+  if (const json* v = r.member(root, "", "preparation_days", false))
+    days = r.integer_in(*v, "/preparation_days", 0, kMaxPreparationDays);
+  if (days) out.preparation_days = *days;
+
+  const json* h = r.member(root, "", "horizon", true);
+  if (!h || !r.expect(h->is_object(), *h, "/horizon", "an object")) return std::nullopt;
+  r.reject_unknown_members(*h, "/horizon", {"start", "end"});
+  const auto start = r.time_member(*h, "/horizon", "start", true);
+  const auto end = r.time_member(*h, "/horizon", "end", true);
+  if (!start || !end) return std::nullopt;
+  const double seconds = end->unix_seconds - start->unix_seconds;
+  if (seconds <= 0) {
+    problems.add("/horizon/end", "must be after /horizon/start");
+    return std::nullopt;
+  }
+  const double limit = kMaxHorizonDays * kSecondsPerDay;
+  const auto days_text = [](double s) { return format_number(std::round(s / 864.0) / 100.0); };
+  if (seconds > limit) {
+    problems.add("/horizon/end", "the horizon is " + days_text(seconds) + " days long; at most " +
+                                     format_number(kMaxHorizonDays) + " days are allowed");
+    return std::nullopt;
+  }
+  if (!days) return std::nullopt;
+  const double window_seconds = seconds + out.preparation_days * kSecondsPerDay;
+  if (window_seconds > limit) {
+    problems.add("/preparation_days", "the plan window (preparation days included) is " + days_text(window_seconds) +
+                                          " days long; at most " + format_number(kMaxHorizonDays) +
+                                          " days are allowed");
+    return std::nullopt;
+  }
+  out.horizon_start_unix = start->unix_seconds;
+  out.horizon_end_unix = end->unix_seconds;
+  out.window_start_unix = start->unix_seconds - out.preparation_days * kSecondsPerDay;
+  out.offset_minutes = start->offset_minutes;
+  return Window{{out.horizon_start_unix, out.horizon_end_unix, "the horizon", "shifts must lie inside /horizon"},
+                {out.window_start_unix, out.horizon_end_unix, "the plan window",
+                 "light limits must lie inside [horizon.start - preparation_days, horizon.end]"}};
+}
+
+void read_light(Reader& r, Problems& problems, const json& root, PlanRequest& out, bool& max_lux_ok) {
+  max_lux_ok = true;
+  const json* v = r.member(root, "", "light", false);
+  if (!v) return;
+  if (!r.expect(v->is_object(), *v, "/light", "an object")) {
+    max_lux_ok = false;
+    return;
+  }
+  r.reject_unknown_members(*v, "/light", {"max_lux", "step_minutes"});
+  if (const json* m = r.member(*v, "/light", "max_lux", false)) {
+    const auto lux = r.lux(*m, "/light/max_lux");
+    if (lux) out.max_lux = *lux;
+    max_lux_ok = lux.has_value();
+  }
+  if (const json* s = r.member(*v, "/light", "step_minutes", false)) {
+    const auto step = r.number_in(*s, "/light/step_minutes", kMinLightStepMinutes, kMaxLightStepMinutes, " minutes");
+    if (!step) return;
+    // Cell bounds are written to the second; a step of whole seconds keeps them exact.
+    const double seconds = *step * 60.0;
+    if (std::fabs(seconds - std::round(seconds)) > 1e-6) {
+      problems.add("/light/step_minutes",
+                   "must be a whole number of seconds, got " + format_number(*step) + " minutes");
+      return;
+    }
+    out.light_step_minutes = std::round(seconds) / 60.0;
+  }
+}
+
+void read_step(Reader& r, Problems& problems, const json& root, bool window_ok, PlanRequest& out) {
+  const json* v = r.member(root, "", "step_minutes", false);
+  if (!v) return;
+  const auto step = r.number(*v, "/step_minutes");
+  if (!step) return;
+  if (*step <= 0 || *step > kMaxStepMinutes) {
+    problems.add("/step_minutes", "must be greater than 0 and at most " + format_number(kMaxStepMinutes));
+    return;
+  }
+  out.output_step_minutes = *step;
+  if (!window_ok) return;
+  // The trace is simulate's: samples at t = 0, step, 2 step, ... over the whole plan window.
+  const double samples = std::floor(out.window_hours() / out.output_step_hours() + 1e-9) + 1;
+  if (samples > kMaxSamples)
+    problems.add("/step_minutes", "gives " + format_number(samples) + " samples over the plan window; at most " +
+                                      format_number(kMaxSamples) +
+                                      " are allowed (use a larger step or a shorter horizon)");
+}
+
+bool valid_id_char(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '.' || c == '_' ||
+         c == '-';
+}
+
+std::optional<std::string> read_id(Reader& r, Problems& problems, const json& worker, const std::string& pointer) {
+  const json* v = r.member(worker, pointer, "id", true);
+  const std::string ptr = pointer_append(pointer, "id");
+  if (!v || !r.expect(v->is_string(), *v, ptr, "a string")) return std::nullopt;
+  const std::string& id = v->get_ref<const std::string&>();
+  if (id.empty() || id.size() > kMaxWorkerIdLength) {
+    problems.add(ptr, "must be 1 to " + std::to_string(kMaxWorkerIdLength) + " characters long");
+    return std::nullopt;
+  }
+  if (!std::all_of(id.begin(), id.end(), valid_id_char)) {
+    problems.add(ptr, "may contain only letters A-Z and a-z, digits and . _ -");
+    return std::nullopt;
+  }
+  return id;
+}
+
+// Limits covering a common time must leave some lux allowed by all of them.
+void reject_contradicting_limits(Problems& problems, const std::vector<Limit>& limits) {
+  for (std::size_t i = 0; i < limits.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) {
+      const Limit &a = limits[j], &b = limits[i];
+      const bool overlap = a.interval.start < b.interval.end && b.interval.start < a.interval.end;
+      if (overlap && (a.min_lux > b.max_lux || b.min_lux > a.max_lux)) {
+        problems.add(b.interval.pointer, "contradicts the overlapping " + a.interval.pointer +
+                                             ": no light level satisfies both");
+        break;
+      }
+    }
+}
+
+void read_worker(Reader& r, Problems& problems, const json& item, const std::string& pointer,
+                 const std::optional<Window>& window, bool objective_ok, bool max_lux_ok, PlanRequest& request,
+                 std::map<std::string, std::string>& ids) {
+  r.reject_unknown_members(item, pointer, {"id", "shifts", "habitual_light", "tau_hours", "light_limits"});
+  PlanWorker worker;
+  const auto id = read_id(r, problems, item, pointer);
+  if (id) {
+    const auto [it, fresh] = ids.emplace(*id, pointer_append(pointer, "id"));
+    if (!fresh) problems.add(pointer_append(pointer, "id"), "duplicates " + it->second + " (\"" + *id + "\")");
+    worker.id = *id;
+  }
+  if (const json* tau = r.member(item, pointer, "tau_hours", false))
+    if (const auto t = r.number_in(*tau, pointer_append(pointer, "tau_hours"), kMinTauHours, kMaxTauHours, " h"))
+      worker.problem.tau_hours = *t;
+  r.habitual_light(item, pointer, worker.problem.habitual_light);
+
+  const std::optional<TimeBounds> horizon = window ? std::optional(window->horizon) : std::nullopt;
+  const std::optional<TimeBounds> plan_window = window ? std::optional(window->window) : std::nullopt;
+  std::vector<TimedItem> shifts;
+  const bool has_shifts = r.each_object(item, pointer, "shifts", [&](const json& shift, const std::string& ptr) {
+    r.reject_unknown_members(shift, ptr, {"start", "end"});
+    if (auto iv = r.interval(shift, ptr, horizon)) shifts.push_back(*iv);
+  });
+  r.reject_overlaps(shifts);
+  if (objective_ok && request.objective == PlanObjective::kShiftAlertness) {
+    // Without shifts the objective is 0 whatever the schedule: nothing to optimise.
+    if (!has_shifts)
+      problems.add(pointer_append(pointer, "shifts"), "required with the objective shift_alertness");
+    else if (const json& list = item.at("shifts"); list.is_array() && list.empty())
+      problems.add(pointer_append(pointer, "shifts"),
+                   "must hold at least one shift with the objective shift_alertness");
+  }
+
+  std::vector<Limit> limits;
+  r.each_object(item, pointer, "light_limits", [&](const json& limit, const std::string& ptr) {
+    r.reject_unknown_members(limit, ptr, {"start", "end", "min_lux", "max_lux"});
+    auto iv = r.interval(limit, ptr, plan_window);
+    std::optional<double> lo = 0.0, hi = request.max_lux;
+    if (const json* v = r.member(limit, ptr, "min_lux", false)) lo = r.lux(*v, pointer_append(ptr, "min_lux"));
+    if (const json* v = r.member(limit, ptr, "max_lux", false)) hi = r.lux(*v, pointer_append(ptr, "max_lux"));
+    if (!lo || !hi || !max_lux_ok) return;
+    if (*lo > request.max_lux) {
+      problems.add(pointer_append(ptr, "min_lux"), "exceeds /light/max_lux (" + format_number(request.max_lux) +
+                                                       "); raise light.max_lux or lower the limit");
+      return;
+    }
+    if (*lo > *hi) {
+      problems.add(pointer_append(ptr, "min_lux"), "must not exceed max_lux (" + format_number(*hi) + ")");
+      return;
+    }
+    if (iv) limits.push_back({*iv, *lo, *hi});
+  });
+  reject_contradicting_limits(problems, limits);
+
+  if (!window) return;
+  PlanProblem& p = worker.problem;
+  p.duration_hours = request.window_hours();
+  p.objective_start = request.preparation_days * 24.0;
+  const double local_hours = (request.window_start_unix + request.offset_minutes * 60.0) / 3600.0;
+  p.clock_hour_at_start = local_hours - 24.0 * std::floor(local_hours / 24.0);
+  p.shifts = to_hours(shifts, request.window_start_unix);
+  p.objective = request.objective;
+  p.naps = request.naps;
+  std::vector<LightLimit> core_limits;
+  for (const Limit& l : limits) {
+    const double a = (l.interval.start - request.window_start_unix) / 3600.0;
+    const double b = (l.interval.end - request.window_start_unix) / 3600.0;
+    core_limits.push_back({a, b, l.min_lux, l.max_lux});
+  }
+  p.light = build_light_cells(p.duration_hours, request.light_step_minutes / 60.0, request.max_lux, core_limits,
+                              p.habitual_light, p.clock_hour_at_start);
+  request.workers.push_back(std::move(worker));
+}
+
+}  // namespace
+
+std::optional<PlanObjective> objective_from_name(std::string_view name) {
+  if (name == "shift_alertness") return PlanObjective::kShiftAlertness;
+  if (name == "cumulative_alertness") return PlanObjective::kCumulativeAlertness;
+  return std::nullopt;
+}
+
+std::string_view objective_to_name(PlanObjective objective) {
+  return objective == PlanObjective::kShiftAlertness ? "shift_alertness" : "cumulative_alertness";
+}
+
+std::optional<PlanMethod> method_from_name(std::string_view name) {
+  if (name == "default") return PlanMethod::kDefault;
+  if (name == "gradient_descent") return PlanMethod::kGradientDescent;
+  return std::nullopt;
+}
+
+std::string_view method_to_name(PlanMethod method) {
+  return method == PlanMethod::kDefault ? "default" : "gradient_descent";
+}
+
+PlanRequest parse_plan_request(const json& root) {
+  if (!root.is_object())
+    throw InvalidRequest({{"", std::string("the request must be a JSON object, not ") + root.type_name()}});
+  Problems problems;
+  Reader r(problems);
+  r.require_whole_seconds(true);
+  PlanRequest out;
+  r.reject_unknown_members(root, "", {"objective", "horizon", "light", "naps", "preparation_days", "method",
+                                      "step_minutes", "workers"});
+  const bool objective_ok = read_objective_and_method(r, problems, root, out);
+  const std::optional<Window> window = read_window(r, problems, root, out);
+  if (const json* v = r.member(root, "", "naps", false))
+    if (const auto b = r.boolean(*v, "/naps")) out.naps = *b;
+  bool max_lux_ok = true;
+  read_light(r, problems, root, out, max_lux_ok);
+  read_step(r, problems, root, window.has_value(), out);
+
+  const json* workers = r.member(root, "", "workers", true);
+  if (workers && r.expect(workers->is_array(), *workers, "/workers", "an array")) {
+    if (workers->empty())
+      problems.add("/workers", "must hold at least one worker");
+    else if (workers->size() > static_cast<std::size_t>(kMaxWorkers))
+      problems.add("/workers", "holds " + std::to_string(workers->size()) + " workers; at most " +
+                                   std::to_string(kMaxWorkers) + " are allowed per request");
+    std::map<std::string, std::string> ids;
+    for (std::size_t i = 0; i < workers->size() && i < static_cast<std::size_t>(kMaxWorkers); ++i) {
+      const std::string ptr = pointer_append("/workers", i);
+      const json& item = (*workers)[i];
+      if (r.expect(item.is_object(), item, ptr, "an object"))
+        read_worker(r, problems, item, ptr, window, objective_ok, max_lux_ok, out, ids);
+    }
+  }
+
+  problems.throw_if_any();
+  return out;
+}
+
+}  // namespace vigil::api

@@ -1,0 +1,87 @@
+// The plan request of `vigil optimize`: its JSON contract, its validation, and its translation into
+// one core PlanProblem per worker (hours since the start of the plan window).
+//
+// {
+//   "objective": "shift_alertness" | "cumulative_alertness",        default "shift_alertness"
+//   "horizon": {"start": "2026-03-02T08:00:00+01:00", "end": ...},   required, offset required
+//   "light": {"max_lux": 150, "step_minutes": 15},                   the tunable light: a value in
+//                                                                    [0, max_lux] per cell
+//   "naps": true,                                    may a nap precede a shift besides main sleep?
+//   "preparation_days": 0,                           whole days, 0..30, planned before the horizon
+//   "method": "default" | "gradient_descent",        default "default"
+//   "step_minutes": 10,                              trace sampling, as in simulate
+//   "workers": [{                                    1..kMaxWorkers, planned one after the other
+//     "id": "nurse-1",                               required, unique, 1..64 of [A-Za-z0-9._-]
+//     "shifts": [{"start", "end"}],                  required wakefulness, inside the horizon
+//     "habitual_light": {"on", "off", "lux"},        as in simulate: entrains the start state and
+//                                                    is the baselines' light
+//     "tau_hours": 24.2,                             in [23, 26]
+//     "light_limits": [{"start", "end", "min_lux", "max_lux"}]   bounds on the tunable light
+//   }]
+// }
+//
+// The plan window is [horizon.start - preparation_days * 24 h, horizon.end]; the objective counts
+// only the horizon. The window, preparation days included, may be at most kMaxHorizonDays long.
+// Light limits may lie anywhere in the window (also in the preparation days); where several cover
+// the same time the light must satisfy all of them, so they must not contradict each other.
+// min_lux defaults to 0 and max_lux to light.max_lux; a limit with min_lux == max_lux fixes the light.
+// Every date-time must be a whole second (the plan is written to the second), and so must
+// light.step_minutes. The wall clock runs in the horizon start's offset throughout.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "api/simulation_request.h"
+#include "core/plan.h"
+#include "core/plan_optimizer.h"
+
+namespace vigil::api {
+
+inline constexpr int kMaxWorkers = 50;
+inline constexpr int kMaxPreparationDays = 30;
+inline constexpr std::size_t kMaxWorkerIdLength = 64;
+inline constexpr double kDefaultMaxLux = 150.0;
+inline constexpr double kDefaultLightStepMinutes = 15.0;
+// The light cannot usefully change faster than the model's 1-minute step.
+inline constexpr double kMinLightStepMinutes = 1.0, kMaxLightStepMinutes = 1440.0;
+
+inline constexpr std::string_view kObjectiveNames = "shift_alertness, cumulative_alertness";
+inline constexpr std::string_view kMethodNames = "default, gradient_descent";
+
+std::optional<PlanObjective> objective_from_name(std::string_view name);
+std::string_view objective_to_name(PlanObjective objective);
+std::optional<PlanMethod> method_from_name(std::string_view name);
+std::string_view method_to_name(PlanMethod method);
+
+struct PlanWorker {
+  std::string id;
+  PlanProblem problem;  // hours since the plan window's start; light cells built from the limits
+};
+
+struct PlanRequest {
+  PlanObjective objective = PlanObjective::kShiftAlertness;
+  PlanMethod method = PlanMethod::kDefault;
+  bool naps = true;
+  int preparation_days = 0;
+  double max_lux = kDefaultMaxLux;
+  double light_step_minutes = kDefaultLightStepMinutes;
+  double output_step_minutes = kDefaultStepMinutes;  // as given: simulate reads the same number
+  double horizon_start_unix = 0.0;  // [s since the Unix epoch]
+  double horizon_end_unix = 0.0;
+  double window_start_unix = 0.0;   // horizon_start_unix - preparation_days days
+  int offset_minutes = 0;           // the horizon start's UTC offset; responses are written in it
+  std::vector<PlanWorker> workers;  // in request order
+
+  double output_step_hours() const { return output_step_minutes / 60.0; }
+  double window_hours() const { return (horizon_end_unix - window_start_unix) / 3600.0; }
+};
+
+// Validates `request` against the contract above. Throws InvalidRequest listing every error found.
+PlanRequest parse_plan_request(const nlohmann::json& request);
+
+}  // namespace vigil::api

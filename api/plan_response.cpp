@@ -1,0 +1,195 @@
+#include "api/plan_response.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <string_view>
+
+#include "api/iso_time.h"
+#include "api/model_name.h"
+#include "api/simulation_response.h"
+
+namespace vigil::api {
+
+namespace {
+
+using nlohmann::json;
+
+std::string iso(const PlanRequest& request, double hours_since_window_start) {
+  return format_iso_time(request.window_start_unix + hours_since_window_start * 3600.0, request.offset_minutes);
+}
+
+// "HH:MM" of a clock time in hours (parse_clock_time's inverse; 24:00 stays 24:00).
+std::string clock_text(double hours) {
+  const int minutes = static_cast<int>(std::lround(std::clamp(hours, 0.0, 24.0) * 60.0));
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%02d:%02d", minutes / 60, minutes % 60);
+  return buf;
+}
+
+std::string_view kind_name(EpisodeKind kind) { return kind == EpisodeKind::kNap ? "nap" : "main"; }
+
+std::string_view cause_name(SwitchCause cause) {
+  switch (cause) {
+    case SwitchCause::kScheduled: return "scheduled";
+    case SwitchCause::kComfortLimit: return "comfort_limit";
+    case SwitchCause::kShiftEnd: return "shift_end";
+    case SwitchCause::kShiftStart: return "shift_start";
+    case SwitchCause::kWindowStart: return "window_start";
+    case SwitchCause::kWindowEnd: return "window_end";
+  }
+  return "scheduled";
+}
+
+std::string_view termination_name(PlanTermination t) {
+  switch (t) {
+    case PlanTermination::kConverged: return "converged";
+    case PlanTermination::kIterationLimit: return "iteration_limit";
+    case PlanTermination::kCancelled: return "cancelled";
+  }
+  return "converged";
+}
+
+json render_summary(const PlanMetrics& m) {
+  return {{"objective", rounded_output(m.objective)},
+          {"cumulative_alertness", rounded_output(m.cumulative_alertness)},
+          {"shift_alertness", rounded_output(m.shift_alertness)},
+          {"shift_hours", rounded_output(m.shift_hours)},
+          {"mean_alertness_on_shift", rounded_output(m.mean_alertness_on_shift)},
+          {"min_alertness_on_shift", rounded_output(m.min_alertness_on_shift)},
+          {"hours_below_zero_on_shift", rounded_output(m.hours_below_zero_on_shift)},
+          {"nwti_hours", rounded_output(m.nwti_hours)},
+          {"sleep_hours", rounded_output(m.sleep_hours)},
+          {"nap_hours", rounded_output(m.nap_hours)},
+          {"sleep_episodes", m.sleep_episodes},
+          {"naps", m.naps},
+          {"phase_shift_hours", rounded_output(m.phase_shift_hours)}};
+}
+
+json render_baseline(const PlanRequest& request, const EvaluatedSchedule& b) {
+  return {{"summary", render_summary(b.metrics)},
+          {"sleep_episodes", render_plan_episodes(request, b.schedule.episodes)}};
+}
+
+json render_optimizer(const PlanRequest& request, const PlanOutcome& o) {
+  return {{"method", method_to_name(request.method)},
+          {"iterations", o.iterations},
+          {"evaluations", o.evaluations},
+          {"starts", o.starts},
+          {"converged", o.termination == PlanTermination::kConverged},
+          {"termination", termination_name(o.termination)},
+          {"seconds", std::round(o.seconds * 1e6) / 1e6},
+          {"structure", o.structure}};
+}
+
+json render_worker(const PlanRequest& request, const PlanWorker& worker, const WorkerPlan& plan) {
+  const json& sim = plan.simulation;
+  json trace = sim.at("trace");
+  trace["start"] = sim.at("start");
+  trace["end"] = sim.at("end");
+  trace["step_minutes"] = sim.at("step_minutes");
+
+  const double objective = plan.plan.metrics.objective;
+  json warnings = sim.contains("warnings") ? sim["warnings"] : json::array();
+  switch (plan.outcome.termination) {
+    case PlanTermination::kConverged: break;
+    case PlanTermination::kIterationLimit:
+      warnings.push_back("the optimiser used up its iteration budget before every start converged; the plan is the "
+                         "best one found");
+      break;
+    case PlanTermination::kCancelled:
+      warnings.push_back("the optimisation was cancelled; the plan is the best one found until then");
+      break;
+  }
+  const double spontaneous = plan.spontaneous.metrics.objective;
+  if (objective < spontaneous - 1e-9 * std::max(1.0, std::fabs(spontaneous)))
+    warnings.push_back("the plan's objective is below the spontaneous baseline's");
+
+  json out = {{"id", worker.id},
+              {"light", render_plan_light(request, worker, plan.plan.schedule)},
+              {"sleep_episodes", render_plan_episodes(request, plan.plan.schedule.episodes)},
+              {"trace", trace},
+              {"summary", render_summary(plan.plan.metrics)},
+              {"baselines",
+               {{"spontaneous", render_baseline(request, plan.spontaneous)},
+                {"periodic_guess", render_baseline(request, plan.periodic_guess)},
+                {"cns", render_baseline(request, plan.cns)}}},
+              {"improvement",
+               {{"vs_spontaneous", rounded_output(objective - plan.spontaneous.metrics.objective)},
+                {"vs_periodic_guess", rounded_output(objective - plan.periodic_guess.metrics.objective)},
+                {"vs_cns", rounded_output(objective - plan.cns.metrics.objective)}}},
+              {"optimizer", render_optimizer(request, plan.outcome)},
+              {"entrainment", sim.at("entrainment")}};
+  if (!warnings.empty()) out["warnings"] = warnings;
+  return out;
+}
+
+}  // namespace
+
+json render_plan_light(const PlanRequest& request, const PlanWorker& worker, const PlanSchedule& schedule) {
+  const std::vector<LightCell>& cells = worker.problem.light;
+  json out = json::array();
+  std::size_t i = 0;
+  while (i < cells.size() && i < schedule.lux.size()) {
+    std::size_t j = i + 1;
+    while (j < cells.size() && j < schedule.lux.size() && schedule.lux[j] == schedule.lux[i]) ++j;
+    out.push_back({{"start", iso(request, cells[i].start)},
+                   {"end", iso(request, cells[j - 1].end)},
+                   {"lux", schedule.lux[i]}});
+    i = j;
+  }
+  return out;
+}
+
+json render_plan_episodes(const PlanRequest& request, const std::vector<PlannedEpisode>& episodes) {
+  json out = json::array();
+  for (const PlannedEpisode& e : episodes)
+    out.push_back({{"start", iso(request, e.onset)},
+                   {"end", iso(request, e.wake)},
+                   {"kind", kind_name(e.kind)},
+                   {"onset_cause", cause_name(e.onset_cause)},
+                   {"wake_cause", cause_name(e.wake_cause)},
+                   {"onset_drive_mV", rounded_output(e.onset_drive)},
+                   {"wake_drive_mV", rounded_output(e.wake_drive)}});
+  return out;
+}
+
+json plan_simulation_request(const PlanRequest& request, const PlanWorker& worker, const PlanSchedule& schedule) {
+  const PlanProblem& p = worker.problem;
+  json shifts = json::array();
+  for (const Interval& s : p.shifts) shifts.push_back({{"start", iso(request, s.start)}, {"end", iso(request, s.end)}});
+  // The plan's own episodes: simulate ignores their extra members (kind, causes, drives).
+  json sleep = render_plan_episodes(request, schedule.episodes);
+  return {{"model", model_to_name(ModelKind::kHybridPr)},
+          {"start", iso(request, 0.0)},
+          {"end", format_iso_time(request.horizon_end_unix, request.offset_minutes)},
+          {"habitual_light",
+           {{"on", clock_text(p.habitual_light.on_hour)},
+            {"off", clock_text(p.habitual_light.off_hour)},
+            {"lux", p.habitual_light.lux}}},
+          {"tau_hours", p.tau_hours},
+          {"shifts", shifts},
+          {"light", render_plan_light(request, worker, schedule)},
+          {"sleep", sleep},
+          {"step_minutes", request.output_step_minutes}};
+}
+
+json render_plan_response(const PlanRequest& request, const std::vector<WorkerPlan>& plans) {
+  json workers = json::array();
+  for (std::size_t i = 0; i < plans.size() && i < request.workers.size(); ++i)
+    workers.push_back(render_worker(request, request.workers[i], plans[i]));
+  const auto absolute = [&](double unix_seconds) { return format_iso_time(unix_seconds, request.offset_minutes); };
+  return {{"workers", workers},
+          {"window", {{"start", absolute(request.window_start_unix)}, {"end", absolute(request.horizon_end_unix)}}},
+          {"request",
+           {{"objective", objective_to_name(request.objective)},
+            {"horizon", {{"start", absolute(request.horizon_start_unix)}, {"end", absolute(request.horizon_end_unix)}}},
+            {"preparation_days", request.preparation_days},
+            {"naps", request.naps},
+            {"method", method_to_name(request.method)},
+            {"light", {{"max_lux", request.max_lux}, {"step_minutes", request.light_step_minutes}}},
+            {"step_minutes", request.output_step_minutes}}}};
+}
+
+}  // namespace vigil::api

@@ -1,0 +1,70 @@
+// The plan response of `vigil optimize`: the optimised schedules written back in the request's terms
+// (ISO-8601 times in the horizon start's offset, wire names).
+//
+// {
+//   "workers": [{
+//     "id",
+//     "light": [{"start", "end", "lux"}],        contiguous, covering the whole plan window;
+//                                                adjacent cells of equal lux merged
+//     "sleep_episodes": [{"start", "end", "kind": "main" | "nap", "onset_cause", "wake_cause",
+//                         "onset_drive_mV", "wake_drive_mV"}],
+//        causes: "scheduled", "comfort_limit", "shift_end", "shift_start", "window_start",
+//        "window_end" (only "scheduled" and "comfort_limit" switches are bound by the comfort
+//        windows; the others are forced by the roster or the window); drives are D_v at the switch
+//     "trace": {"start", "end", "step_minutes", ...},   exactly the trace `vigil simulate` returns
+//              for plan_simulation_request (the plan's light and sleep over the plan window)
+//     "summary": {"objective", "cumulative_alertness", "shift_alertness", "shift_hours",
+//                 "mean_alertness_on_shift", "min_alertness_on_shift", "hours_below_zero_on_shift",
+//                 "nwti_hours", "sleep_hours", "nap_hours", "sleep_episodes", "naps",
+//                 "phase_shift_hours"},        over the objective window (the horizon); NaN -> null
+//     "baselines": {"spontaneous" | "periodic_guess" | "cns": {"summary", "sleep_episodes"}},
+//     "improvement": {"vs_spontaneous", "vs_periodic_guess", "vs_cns"},   objective differences
+//     "optimizer": {"method", "iterations", "evaluations", "starts", "converged", "termination",
+//                   "seconds", "structure"},
+//     "entrainment": {"days", "residual", "converged"},
+//     "warnings": [...]                          only when there is something to warn about
+//   }],
+//   "window": {"start", "end"},                  the plan window (preparation days included)
+//   "request": {"objective", "horizon", "preparation_days", "naps", "method", "light", "step_minutes"}
+// }
+//
+// Every time in a plan is a whole second, so the light and sleep_episodes, fed back into
+// `vigil simulate` over the window (plan_simulation_request), give exactly the plan's trace.
+#pragma once
+
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "api/plan_request.h"
+#include "core/plan.h"
+#include "core/plan_optimizer.h"
+
+namespace vigil::api {
+
+struct EvaluatedSchedule {
+  PlanSchedule schedule;
+  PlanMetrics metrics;
+};
+
+// Everything computed for one worker.
+struct WorkerPlan {
+  PlanOutcome outcome;        // as the optimiser returned it (its schedule is superseded by `plan`)
+  EvaluatedSchedule plan;     // the plan as written: switches on whole seconds, sampled like the trace
+  EvaluatedSchedule spontaneous, periodic_guess, cns;
+  nlohmann::json simulation;  // run_simulation(plan_simulation_request(...))
+};
+
+// The plan's light segments and sleep episodes as the response writes them.
+nlohmann::json render_plan_light(const PlanRequest& request, const PlanWorker& worker, const PlanSchedule& schedule);
+nlohmann::json render_plan_episodes(const PlanRequest& request, const std::vector<PlannedEpisode>& episodes);
+
+// The simulate request that reproduces a plan: the plan window as start/end, the worker's shifts,
+// habitual light and tau, the plan's light segments and sleep episodes, the request's step_minutes.
+nlohmann::json plan_simulation_request(const PlanRequest& request, const PlanWorker& worker,
+                                       const PlanSchedule& schedule);
+
+// The response for `request`; plans[i] belongs to request.workers[i].
+nlohmann::json render_plan_response(const PlanRequest& request, const std::vector<WorkerPlan>& plans);
+
+}  // namespace vigil::api

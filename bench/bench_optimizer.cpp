@@ -1,0 +1,185 @@
+// Cost of the optimiser (issue 3, item 9), on the paper's scenarios (server/paper_scenarios.h):
+//   (a) time to reach the paper-GD's final objective: the default method against `gradient_descent`
+//       on the three-night scenarios, with and without naps (target: >= 10x faster);
+//   (b) median wall time of one three-night plan on one core (target: <= 50 ms);
+//   (c) cost against horizon length: night-shift rosters of 3, 7, 14 and 28 days (target: close to
+//       linear in the number of days).
+// Times are wall-clock medians of repeated runs after a warm-up. The entrained start state is
+// memoised in-process (core/entrainment.h), so every timed run after the warm-up reuses it: the
+// figures are the optimiser's, not the entrainment's (~25 ms once per habitual light and clock).
+// Run on one core: taskset -c 1 build/bench/vigil_optimizer_bench
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "core/plan_optimizer.h"
+#include "server/paper_scenarios.h"
+
+using namespace vigil;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n == 0 ? NAN : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// One run with its progress recorded: (seconds since the call, best objective so far) after every
+// iteration. The objective in the callback is the one optimised (0.25 h RK4 step).
+struct Recorded {
+  PlanOutcome outcome;
+  double wall = 0.0;
+  std::vector<std::pair<double, double>> progress;
+  // Seconds until the best objective first reached `target` (NaN: never).
+  double time_to(double target) const {
+    for (const auto& [t, J] : progress)
+      if (J >= target) return t;
+    return NAN;
+  }
+};
+
+Recorded run(const PlanProblem& p, PlanMethod method) {
+  Recorded r;
+  PlanOptimizerOptions o;
+  o.method = method;
+  r.progress.reserve(4096);
+  const Clock::time_point t0 = Clock::now();
+  o.progress = [&](const PlanProgress& pr) { r.progress.push_back({since(t0), pr.objective}); };
+  r.outcome = optimize_plan(p, o);
+  r.wall = since(t0);
+  return r;
+}
+
+Recorded run(const PlanProblem& p, PlanMethod method, int max_total_iterations) {
+  Recorded r;
+  PlanOptimizerOptions o;
+  o.method = method;
+  o.max_total_iterations = max_total_iterations;
+  const Clock::time_point t0 = Clock::now();
+  r.outcome = optimize_plan(p, o);
+  r.wall = since(t0);
+  return r;
+}
+
+// (a) Two readings of "time to reach the paper-GD's final objective":
+//   returned plan: the smallest total-iteration budget whose *returned* default plan (finalised and
+//     evaluated at the 1-minute step, exactly as `vigil optimize` returns it) is at least as good as
+//     the GD's returned plan; its wall time against the GD's whole run;
+//   progress: the time until the default's best objective *as optimised* (0.25 h step, reported
+//     through the progress callback) first reached the GD's final best as optimised, against the
+//     time the GD itself first reached it. The two objectives differ where the final pass moves
+//     the plan (without naps it drops episodes that came out as naps), so this reading can say
+//     "never" although the returned plan is better.
+void time_to_target() {
+  std::printf("(a) time to reach the paper-GD's final objective, default vs gradient_descent (three nights;\n"
+              "    medians of 7 runs after a warm-up)\n");
+  std::printf("%-8s | %-45s | %-40s | %s\n", "", "returned plan (1-min step, as vigil optimize)",
+              "progress callback (0.25 h step, as optimised)", "");
+  std::printf("%-8s | %9s %8s %8s %8s %8s | %9s %8s %9s %9s | %s\n", "scenario", "J_gd", "GD ms", "budget",
+              "def. ms", "ratio", "J_gd", "GD ms", "def. ms", "ratio", "full default run: ms, J");
+  const std::vector<int> budgets = {1, 2, 3, 5, 8, 12, 18, 27, 40, 60, 90, 135, 200, 300, 450, 700, 1000, 1500, 2000};
+  for (bool naps : {true, false}) {
+    const PlanProblem p = paper::three_nights(naps);
+    run(p, PlanMethod::kGradientDescent);  // warm-up (entrainment memo, caches)
+    std::vector<double> t_gd, t_gd_hit, t_def_hit, t_def_total;
+    Recorded gd, def;
+    for (int rep = 0; rep < 7; ++rep) {
+      gd = run(p, PlanMethod::kGradientDescent);
+      const double J_gd_coarse = gd.progress.empty() ? -INFINITY : gd.progress.back().second;
+      def = run(p, PlanMethod::kDefault);
+      t_gd.push_back(gd.wall);
+      t_gd_hit.push_back(gd.time_to(J_gd_coarse));
+      t_def_hit.push_back(def.time_to(J_gd_coarse));
+      t_def_total.push_back(def.wall);
+    }
+    const double J_gd = gd.outcome.metrics.objective;
+    const double J_gd_coarse = gd.progress.empty() ? NAN : gd.progress.back().second;
+    // The smallest budget whose returned plan reaches J_gd, then its median wall time.
+    int budget = -1;
+    for (int b : budgets)
+      if (run(p, PlanMethod::kDefault, b).outcome.metrics.objective >= J_gd) {
+        budget = b;
+        break;
+      }
+    std::vector<double> t_budget;
+    if (budget > 0)
+      for (int rep = 0; rep < 7; ++rep) t_budget.push_back(run(p, PlanMethod::kDefault, budget).wall);
+    const double tb = budget > 0 ? median(t_budget) : NAN;
+    std::printf("%-8s | %9.4f %8.2f %8d %8.2f %7.1fx | %9.4f %8.2f %9.2f %8.1fx | %.1f ms, %.4f\n",
+                naps ? "naps" : "no naps", J_gd, 1e3 * median(t_gd), budget, 1e3 * tb, median(t_gd) / tb,
+                J_gd_coarse, 1e3 * median(t_gd_hit), 1e3 * median(t_def_hit), median(t_gd_hit) / median(t_def_hit),
+                1e3 * median(t_def_total), def.outcome.metrics.objective);
+  }
+  std::printf("    J: shift objective [alertness h] (mean A on shift = J / 24); budget: max_total_iterations;\n"
+              "    nan: the default's best as optimised never reached the GD's (see the comment above).\n");
+}
+
+void one_plan() {
+  std::printf("\n(b) one three-night plan, default method (1 warm-up, then 15 runs)\n");
+  std::printf("%-10s %10s %10s %10s %10s %8s %8s %10s %14s\n", "scenario", "median ms", "min ms", "max ms",
+              "ms / eval", "iters", "evals", "mean A", "1-iter run ms");
+  for (bool naps : {true, false}) {
+    const PlanProblem p = paper::three_nights(naps);
+    PlanOutcome out = optimize_plan(p);  // warm-up
+    std::vector<double> ms;
+    for (int rep = 0; rep < 15; ++rep) {
+      const Clock::time_point t0 = Clock::now();
+      out = optimize_plan(p);
+      ms.push_back(1e3 * since(t0));
+    }
+    // The fixed cost of a plan: a run with a budget of one iteration (the starts' baselines, one
+    // model run and the final pass at the 1-minute step).
+    std::vector<double> fixed;
+    for (int rep = 0; rep < 15; ++rep) fixed.push_back(1e3 * run(p, PlanMethod::kDefault, 1).wall);
+    std::printf("%-10s %10.2f %10.2f %10.2f %10.4f %8d %8d %10.4f %14.2f\n", naps ? "naps" : "no naps", median(ms),
+                *std::min_element(ms.begin(), ms.end()), *std::max_element(ms.begin(), ms.end()),
+                median(ms) / std::max(1, out.evaluations), out.iterations, out.evaluations,
+                out.metrics.mean_alertness_on_shift, median(fixed));
+  }
+  std::printf("    ms / eval: the whole plan's time divided by its model runs (forward + adjoint);\n"
+              "    1-iter run: the fixed cost of a plan (starts, baselines, final pass at the 1-minute step).\n");
+}
+
+void horizon_scaling() {
+  std::printf("\n(c) cost against horizon: consecutive nights 23:00-07:00, window 08:00 day 1 -> 07:00 after\n"
+              "    the last night, shift objective with naps, default method (1 warm-up, then median of runs)\n");
+  std::printf("%-6s %7s %6s %11s %10s %10s %8s %8s %12s %10s %s\n", "days", "hours", "runs", "ms / plan",
+              "ms / day", "vs 3 d", "iters", "evals", "ms / eval", "eval/day", "termination");
+  double per_day_3 = NAN;
+  for (int days : {3, 7, 14, 28}) {
+    const PlanProblem p = paper::night_roster(days);
+    PlanOutcome out = optimize_plan(p);  // warm-up
+    const int runs = days <= 7 ? 9 : days <= 14 ? 5 : 3;
+    std::vector<double> ms;
+    for (int rep = 0; rep < runs; ++rep) {
+      const Clock::time_point t0 = Clock::now();
+      out = optimize_plan(p);
+      ms.push_back(1e3 * since(t0));
+    }
+    const double m = median(ms), per_day = m / days;
+    if (days == 3) per_day_3 = per_day;
+    const char* term = out.termination == PlanTermination::kConverged ? "converged"
+                       : out.termination == PlanTermination::kIterationLimit ? "iteration limit" : "cancelled";
+    std::printf("%-6d %7.0f %6d %11.1f %10.2f %9.2fx %8d %8d %12.4f %10.4f %s\n", days, p.duration_hours, runs, m,
+                per_day, per_day / per_day_3, out.iterations, out.evaluations, m / std::max(1, out.evaluations),
+                m / std::max(1, out.evaluations) / days, term);
+  }
+  std::printf("    'vs 3 d': cost per day relative to the 3-day roster (1.00x = linear). 'ms / eval' is one\n"
+              "    forward+adjoint run of the model; the iteration budget (max_total_iterations) is fixed.\n");
+}
+
+}  // namespace
+
+int main() {
+  std::printf("vigil_optimizer_bench: optimiser cost (wall time; entrainment memoised in-process)\n\n");
+  time_to_target();
+  one_plan();
+  horizon_scaling();
+  return 0;
+}

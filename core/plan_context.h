@@ -1,0 +1,69 @@
+// What every run of one PlanProblem shares: the model, the entrained start state and the knot
+// grids of the optimisation and of the final evaluation. Internal to the optimiser and baselines.
+#pragma once
+
+#include <vector>
+
+#include "core/entrainment.h"
+#include "core/hybrid_pr.h"
+#include "core/plan_optimizer.h"
+#include "core/time_grid.h"
+#include "core/tunable_schedule.h"
+
+namespace vigil {
+
+struct PlanContext {
+  const PlanProblem& problem;
+  HybridPrModel model;
+  SwitchedRun<HybridPrModel> start;
+  EntrainmentReport entrainment;
+
+  // The start state is entrained exactly as `vigil simulate` entrains it (1-minute step, memo).
+  explicit PlanContext(const PlanProblem& p) : problem(p), model(p.tau_hours) {
+    SimulationOptions o;
+    const Entrained<HybridPrModel> e =
+        entrain_memoised(model, p.tau_hours, p.habitual_light, p.clock_hour_at_start, o);
+    start = e.start;
+    entrainment = e.report;
+  }
+
+  // The knots `vigil simulate` would use for this plan at `step` with samples every
+  // `output_step` (no sleep knots: the run splits its steps at the switches itself).
+  std::vector<double> knots(double step, double output_step) const {
+    PlanSchedule placeholder;
+    placeholder.lux.assign(problem.light.size(), 0.0);
+    Scenario s = schedule_scenario(problem, placeholder);
+    s.sleep.reset();
+    return build_time_grid(s, step, output_step, problem.objective_start).knots;
+  }
+
+  TunableScheduleRun run(double step, double output_step) const {
+    return TunableScheduleRun(problem, model, start.state, start.beta, knots(step, output_step));
+  }
+};
+
+// Habitual light per cell (the baselines' light and the optimiser's first light guess).
+std::vector<double> habitual_lux(const PlanProblem& problem);
+
+// Intended episodes for the tunable run from a list of sleep intervals: pieces outside shifts,
+// each assigned to its free gap.
+std::vector<IntendedEpisode> intended_from_intervals(const PlanProblem& problem,
+                                                     const std::vector<Interval>& sleep,
+                                                     EpisodeKind kind = EpisodeKind::kMain);
+
+// Naps, as vigil counts them: each free gap between shifts has room for one main sleep per started
+// 24 h; when it holds more episodes than that, the longest ones are its main sleeps and the others
+// are naps (the paper's late nap: an extra sleep besides that day's main sleep). A plan without naps
+// has at most one episode per gap and started day.
+int main_sleeps_allowed(const FreeGap& gap);
+void label_naps(const PlanProblem& problem, std::vector<PlannedEpisode>& episodes);
+// The intended episodes that label_naps would call main (for plans without naps).
+std::vector<IntendedEpisode> drop_naps(const PlanProblem& problem,
+                                       const std::vector<IntendedEpisode>& episodes);
+
+// The final pass: requested times rounded to whole seconds, light rounded to 0.01 lux within its
+// bounds, comfort windows enforced at `step`; returns the schedule as written in a plan.
+PlanSchedule finalise_schedule(const PlanContext& ctx, const TunableInput& input, double step,
+                               double output_step);
+
+}  // namespace vigil

@@ -1,0 +1,91 @@
+// The optimiser of light and sleep schedules (paper, section "Optimal Light and Sleep Schedule"):
+// maximise the PlanProblem's objective over the light cells and the switching times of the
+// tunable sleep schedule, with adjoint gradients of the discretised hybrid PR model
+// (core/tunable_schedule.h). No exceptions: the outcome is in PlanOutcome::termination.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/plan.h"
+
+namespace vigil {
+
+enum class PlanMethod {
+  // Multi-start bound-constrained quasi-Newton (L-BFGS with projection of the switching times
+  // onto their comfort windows between restarts), over several sleep structures and light starts.
+  kDefault,
+  // The paper's projected gradient descent from its "initial guess based on periodic solution",
+  // with the step chosen by a line search over eta in {0} U {10^k : k = -10, -9.8, ..., 2} as in
+  // Yin et al.'s public code. Slow; kept as the reproduction baseline.
+  kGradientDescent,
+};
+
+struct PlanProgress {
+  int iteration = 0;       // iterations completed so far (all starts together)
+  double objective = 0.0;  // best objective found so far [alertness h], as optimised (coarse step)
+};
+
+struct PlanOptimizerOptions {
+  PlanMethod method = PlanMethod::kDefault;
+  // RK4 step used while optimising [h]. The returned plan is re-evaluated, and its comfort
+  // constraints enforced, at `final_step_hours`, the step `vigil simulate` uses; the optimum moves
+  // by about 1e-5 relative between the two.
+  double optimisation_step_hours = 0.25;
+  double final_step_hours = 1.0 / 60.0;
+  // Spacing of the trace samples the plan will be rendered with [h]: the final pass uses the same
+  // knots as `vigil simulate` with that sampling, so that re-simulating the plan reproduces it.
+  double output_step_hours = 1.0 / 6.0;
+  // Budget: iterations of one local run (L-BFGS or gradient descent) and the total over starts.
+  int max_iterations_per_start = 300;
+  int max_total_iterations = 2000;
+  // A local run stops when the objective improves by less than this (relative) over an iteration.
+  double relative_tolerance = 1e-7;
+  // Called after every iteration with the best objective so far. May be empty.
+  std::function<void(const PlanProgress&)> progress;
+  // Polled between iterations; when it becomes true the run stops and returns the best plan so
+  // far with termination kCancelled. May be null.
+  const std::atomic<bool>* cancel = nullptr;
+};
+
+enum class PlanTermination {
+  kConverged,      // every start met its tolerance
+  kIterationLimit, // some start hit max_iterations_per_start, or the total budget ran out
+  kCancelled,
+};
+
+struct PlanOutcome {
+  PlanSchedule schedule;    // the best plan, constraints enforced at final_step_hours
+  PlanMetrics metrics;      // of `schedule`, at final_step_hours
+  PlanTermination termination = PlanTermination::kConverged;
+  int iterations = 0;
+  int evaluations = 0;      // forward (+ adjoint) runs of the model
+  int starts = 0;
+  double seconds = 0.0;
+  std::string structure;    // which start produced the best plan (for the report)
+};
+
+PlanOutcome optimize_plan(const PlanProblem& problem, const PlanOptimizerOptions& options = {});
+
+// The baselines of every plan (issue 3, item 5), each with the habitual light and forced wake
+// during shifts:
+//   spontaneous:    the hybrid model's own sleep (onset at H+, wake at H-);
+//   periodic_guess: the paper's initial guess based on the periodic solution (its sleep episodes,
+//                   shift time removed, projected causally onto the comfort windows);
+//   cns:            circadian necessary sleep (Hong et al. 2021): each episode starts as the
+//                   spontaneous one and lasts just until H falls below H+.
+PlanSchedule spontaneous_schedule(const PlanProblem& problem, double step_hours = 1.0 / 60.0);
+PlanSchedule periodic_guess_schedule(const PlanProblem& problem, double step_hours = 1.0 / 60.0);
+PlanSchedule cns_schedule(const PlanProblem& problem, double step_hours = 1.0 / 60.0);
+
+// The metrics of a schedule, simulated at `step_hours` exactly as `vigil simulate` would run it
+// (explicit sleep, light overrides per cell, start entrained to the habitual light).
+PlanMetrics evaluate_schedule(const PlanProblem& problem, const PlanSchedule& schedule,
+                              double step_hours = 1.0 / 60.0, double output_step_hours = 1.0 / 6.0);
+
+// The Scenario that `vigil simulate` runs for a schedule: the same start, light and sleep.
+Scenario schedule_scenario(const PlanProblem& problem, const PlanSchedule& schedule);
+
+}  // namespace vigil
