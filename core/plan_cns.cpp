@@ -1,7 +1,8 @@
-// The CNS baseline: "circadian necessary sleep" (Hong et al. 2021, "Personalized sleep-wake
-// patterns aligned with circadian rhythm relieve daytime sleepiness", iScience 24:103129; code:
-// github.com/Mathbiomed/CSS), which the seed paper compares its cumulative-alertness plans with
-// (section "Optimal Light and Sleep Schedule": NWTI 31.91 h for CNS vs 32.81 h optimised).
+// The CNS baseline: "circadian necessary sleep" of Hong et al. 2021 (the seed paper's
+// \cite{hong2021personalized}; their MATLAB package github.com/Mathbiomed/CSS, CSS_package.m
+// headed "Relieving daytime sleepiness with personalized sleep-wake patterns aligned with the
+// circadian rhythm"), which the seed paper compares its cumulative-alertness plans with (section
+// "Optimal Light and Sleep Schedule": NWTI 31.91 h for CNS vs 32.81 h optimised).
 //
 // What CNS is. The paper: "the minimum sleep duration that sleep homeostasis H decreases below the
 // sleep threshold H+". Hong et al.'s `Calcul_CSS.m` computes it per main sleep episode of an
@@ -37,14 +38,20 @@
 // awake and stays so: D_v <= 2.46 *and* the awake-mode dD_v/dt <= 0 (with the light of that
 // time). After a shift, where the paper's scenario puts every CNS episode, the awake D_v is
 // falling steeply (~ -0.37 mV/h at 10:00) and this is exactly the first fall to 2.46; in a free
-// night it moves the wake from the first fall (~03:10) to the morning (~06:00).
+// night it moves the wake from the first fall (~03:10) to the morning (~06:00, when the habitual
+// light comes on). On 50 rosters of the paper's random study it moves 13 of 228 episodes (free
+// nights after early shifts); no episode is "early" (D_v never above 2.46).
+// Kinds: within a free gap, a later episode that the next shift ends is a nap (issue 3's "extra
+// episode before a shift"); all others are main sleeps. PlanProblem::naps is not applied: CNS is a
+// comparison schedule, not a plan, and need not satisfy the optimiser's comfort windows either.
 //
 // The NWTI scenario (three nights 22:00-06:00, 84 h from 12:00): CNS sleeps 06:00 -> 09:53 / 10:17
 // / 10:23 after the shifts, falls asleep spontaneously at ~20:45 before the next two shifts (woken
 // by them, kind kNap) and at 20:51 on the fourth evening. NWTI (evaluate_schedule) is 41.99 h over
 // the 84 h; counted from the first shift's start (22:00 day 1) it is 31.99 h against the paper's
-// 31.91 h: the paper's figure appears to leave out the 10 h before the first shift, which are all
-// natural wake time for any schedule (see tests/plan_cns_test.cpp).
+// 31.91 h: the paper's figure appears to leave out the 10 h before the first shift, all natural
+// wake time for a schedule without sleep before that shift (D_v < 2.46 until the entrained onset
+// at 22:17). See tests/plan_cns_test.cpp.
 #include <algorithm>
 #include <cmath>
 #include <limits>

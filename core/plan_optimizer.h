@@ -14,8 +14,10 @@
 namespace vigil {
 
 enum class PlanMethod {
-  // Multi-start bound-constrained quasi-Newton (L-BFGS with projection of the switching times
-  // onto their comfort windows between restarts), over several sleep structures and light starts.
+  // Multi-start bound-constrained MMA (NLopt's method of moving asymptotes) with projection of
+  // the switching times onto their comfort windows between rounds, over several sleep structures
+  // (periodic guess, spontaneous sleep, each with and without pre-shift naps) and two light starts
+  // (habitual, mid-range), pruned by successive halving.
   kDefault,
   // The paper's projected gradient descent from its "initial guess based on periodic solution",
   // with the step chosen by a line search over eta in {0} U {10^k : k = -10, -9.8, ..., 2} as in
@@ -38,7 +40,8 @@ struct PlanOptimizerOptions {
   // Spacing of the trace samples the plan will be rendered with [h]: the final pass uses the same
   // knots as `vigil simulate` with that sampling, so that re-simulating the plan reproduces it.
   double output_step_hours = 1.0 / 6.0;
-  // Budget: iterations of one local run (L-BFGS or gradient descent) and the total over starts.
+  // Budget: iterations of one local run (an MMA evaluation, or a gradient-descent step with its
+  // line search) and the total over all starts.
   int max_iterations_per_start = 300;
   int max_total_iterations = 2000;
   // A local run stops when the objective improves by less than this (relative) over an iteration.

@@ -158,6 +158,12 @@ void print_optimisation(std::ostream& out) {
                   pre_shift_sleep(naps, naps_gd.schedule), "-"});
   mean_row("3 nights, no naps: mean A on shift (default)", kNightsNoNapsMeanOnShift,
            nonaps_def.metrics.mean_alertness_on_shift);
+  {
+    const std::string pre = pre_shift_sleep(no_naps, nonaps_def.schedule);
+    const bool any = pre.find_first_of("0123456789") != std::string::npos;
+    rows.push_back({"3 nights, no naps: sleep ending at each shift's start [h] (default)", "none", pre,
+                    any ? "a late nap by the paper's reading (tests/plan_scenarios_test.cpp)" : "none, as the paper"});
+  }
   mean_row("3 nights, no naps: mean A on shift (gradient_descent)", kNightsNoNapsMeanOnShift,
            nonaps_gd.metrics.mean_alertness_on_shift);
   notes.push_back("3 nights, naps, default: " + episodes_text(naps, naps_def.schedule) +

@@ -211,9 +211,9 @@ TEST_CASE("cns schedule: NWTI on the paper's scenario, beside the paper's 31.91 
     std::printf("  CNS sleep %6.3f -> %6.3f h (%.2f h)%s\n", e.onset, e.wake, e.wake - e.onset,
                 e.kind == EpisodeKind::kNap ? " nap" : "");
 
-  // The 10 h before the first shift are natural wake time for any schedule that starts from the
-  // entrained state at 12:00 (D_v < 2.46 until the entrained onset at 22:17): the two counts
-  // differ by exactly them.
+  // The 10 h before the first shift are natural wake time for a schedule that does not sleep
+  // before it, from the entrained state at 12:00 (D_v < 2.46 until the entrained onset at 22:17):
+  // the two counts differ by exactly them.
   CHECK(m.nwti_hours - m_shift.nwti_hours == Approx(10.0).margin(1e-6));
   // Against the paper. Counted from the first shift, vigil's CNS NWTI is 31.99 h vs the paper's
   // 31.91 h; over the whole 84 h it is 41.99 h, 10 h more -- the paper's figure leaves the time

@@ -149,13 +149,12 @@ TEST_CASE("three nights with naps: at least the paper's -1.368 on shift", "[opti
   CHECK(out.metrics.objective >= gd.metrics.objective);
 }
 
-TEST_CASE("three nights without naps: no naps, and close to the paper's -1.4533", "[optimizer][scenario]") {
+TEST_CASE("three nights without naps: none labelled, at least the paper's -1.4533", "[optimizer][scenario]") {
   const PlanProblem p = paper::three_nights(false);
   const PlanOutcome out = plan(p);
   INFO("mean A on shift " << out.metrics.mean_alertness_on_shift << ", start " << out.structure);
-  // Below the paper's -1.4533 when written (-1.4622; the independent search reached -1.437): the
-  // default stops in a local optimum. Guard against regressions from there.
-  CHECK(out.metrics.mean_alertness_on_shift >= -1.4622 - 0.005);
+  // At least the paper's -1.4533 (vigil -1.4272 when written; the independent search: -1.437).
+  CHECK(out.metrics.mean_alertness_on_shift >= paper::kNightsNoNapsMeanOnShift);
   check_constraints(p, out.schedule);
   check_against_baselines(p, out);
   // No naps: nothing labelled a nap, and at most one sleep in each free gap between shifts (a
@@ -175,6 +174,38 @@ TEST_CASE("three nights without naps: no naps, and close to the paper's -1.4533"
   CHECK(out.metrics.objective >= gd.metrics.objective);
   // Naps help (paper: -1.368 with, -1.4533 without).
   CHECK(plan(paper::three_nights(true)).metrics.objective > out.metrics.objective);
+}
+
+// The paper's reading of "no naps" (issue 3: a nap is an extra episode before a shift besides that
+// day's main sleep; the paper's first nap, 0.7 h, is the sleep before the first shift on the day the
+// window starts, after the worker's entrained night): without naps, no sleep that ends at a shift's
+// start may begin less than 18 h after the previous wake (the previous episode's, or the entrained
+// wake before the window). Marked [!mayfail]: when written, vigil's plan kept a 0.32 h sleep at
+// 22:41-23:00 before the first shift (core/plan_baselines.cpp labels the longest sleep of each
+// free gap "main", so a lone short sleep in the first gap is not a nap there). Remove the tag once
+// the optimiser drops it.
+TEST_CASE("three nights without naps: no late nap before any shift, paper's reading", "[optimizer][scenario][!mayfail]") {
+  const PlanProblem p = paper::three_nights(false);
+  // The entrained wake before the window: the spontaneous day before, same habitual light.
+  Scenario day;
+  day.duration_hours = 48.0;
+  day.clock_hour_at_start = p.clock_hour_at_start;
+  day.habitual_light = p.habitual_light;
+  day.tau_hours = p.tau_hours;
+  const SimulationResult r = simulate(ModelKind::kHybridPr, day);
+  REQUIRE(!r.sleep_episodes.empty());
+  double previous_wake = r.sleep_episodes.front().end - 24.0;
+  REQUIRE(previous_wake <= 0.0);
+  for (PlanMethod method : {PlanMethod::kDefault, PlanMethod::kGradientDescent}) {
+    const PlanOutcome out = plan(p, method);
+    double last_wake = previous_wake;
+    for (const PlannedEpisode& e : out.schedule.episodes) {
+      INFO((method == PlanMethod::kDefault ? "default: " : "gradient_descent: ") << describe(e)
+           << ", previous wake " << last_wake);
+      if (e.wake_cause == SwitchCause::kShiftStart) CHECK(e.onset - last_wake >= 18.0);
+      last_wake = e.wake;
+    }
+  }
 }
 
 TEST_CASE("three nights after 6 preparation days: constraints and a better shift", "[optimizer][scenario]") {
