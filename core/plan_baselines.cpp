@@ -67,55 +67,61 @@ std::vector<IntendedEpisode> intended_from_intervals(const PlanProblem& p,
   return out;
 }
 
-int main_sleeps_allowed(const FreeGap& g) {
-  return std::max(1, static_cast<int>(std::ceil((g.end - g.start) / 24.0 - 1e-9)));
+namespace {
+// End of the periodic solution's last sleep before t = 0 (its episodes repeat daily).
+double previous_wake_before_window(const PlanProblem& p) {
+  Scenario ref;
+  ref.duration_hours = 48.0;
+  ref.clock_hour_at_start = p.clock_hour_at_start;
+  ref.habitual_light = p.habitual_light;
+  ref.tau_hours = p.tau_hours;
+  const SimulationResult r = simulate(ModelKind::kHybridPr, ref);
+  for (const SleepEpisode& e : r.sleep_episodes) {
+    // Skip the sleep in progress at t = 0 (an episode of the window) and the clipped last one.
+    if (e.start <= 0.0 || e.end >= ref.duration_hours) continue;
+    return e.end - 24.0 * std::ceil(e.end / 24.0);
+  }
+  return -1e9;
 }
 
-namespace {
-// Indices of the episodes (given by their gap and length) that are naps.
-std::vector<bool> nap_flags(const PlanProblem& p, const std::vector<int>& gap_of,
-                            const std::vector<double>& length) {
+// Nap flags for episodes given as (onset, wake), in time order.
+std::vector<bool> nap_flags(const PlanProblem& p, const std::vector<Interval>& episodes) {
   const std::vector<FreeGap> gaps = free_gaps(p);
-  std::vector<bool> nap(gap_of.size(), false);
-  for (size_t g = 0; g < gaps.size(); ++g) {
-    std::vector<size_t> in_gap;
-    for (size_t i = 0; i < gap_of.size(); ++i)
-      if (gap_of[i] == static_cast<int>(g)) in_gap.push_back(i);
-    std::stable_sort(in_gap.begin(), in_gap.end(),
-                     [&](size_t a, size_t b) { return length[a] > length[b]; });
-    for (size_t k = main_sleeps_allowed(gaps[g]); k < in_gap.size(); ++k) nap[in_gap[k]] = true;
+  auto gap_of = [&](double t) {
+    for (size_t g = 0; g < gaps.size(); ++g)
+      if (t >= gaps[g].start - kSameTime && t < gaps[g].end) return static_cast<int>(g);
+    return -1;
+  };
+  const double before_window = previous_wake_before_window(p);
+  std::vector<bool> nap(episodes.size(), false);
+  for (size_t i = 0; i < episodes.size(); ++i) {
+    const Interval& e = episodes[i];
+    const int g = gap_of(e.start);
+    if (g < 0 || !gaps[g].before_shift || e.end - e.start >= kMaxNapHours) continue;
+    if (i + 1 < episodes.size() && gap_of(episodes[i + 1].start) == g) continue;  // not the last
+    bool other_in_gap = false;
+    for (size_t j = 0; j < episodes.size(); ++j)
+      if (j != i && gap_of(episodes[j].start) == g) other_in_gap = true;
+    const bool first_gap_awake = g == 0 && gaps[0].start <= kSameTime && !gaps[0].after_shift &&
+                                 before_window > -1e8 && e.start - before_window < kNapWithinHours;
+    nap[i] = other_in_gap || first_gap_awake;
   }
   return nap;
-}
-
-int gap_index(const std::vector<FreeGap>& gaps, double t) {
-  for (size_t g = 0; g < gaps.size(); ++g)
-    if (t >= gaps[g].start - kSameTime && t < gaps[g].end) return static_cast<int>(g);
-  return -1;
 }
 }  // namespace
 
 void label_naps(const PlanProblem& p, std::vector<PlannedEpisode>& episodes) {
-  const std::vector<FreeGap> gaps = free_gaps(p);
-  std::vector<int> gap_of;
-  std::vector<double> length;
-  for (const PlannedEpisode& e : episodes) {
-    gap_of.push_back(gap_index(gaps, e.onset));
-    length.push_back(e.wake - e.onset);
-  }
-  const std::vector<bool> nap = nap_flags(p, gap_of, length);
+  std::vector<Interval> iv;
+  for (const PlannedEpisode& e : episodes) iv.push_back({e.onset, e.wake});
+  const std::vector<bool> nap = nap_flags(p, iv);
   for (size_t i = 0; i < episodes.size(); ++i)
     episodes[i].kind = nap[i] ? EpisodeKind::kNap : EpisodeKind::kMain;
 }
 
 std::vector<IntendedEpisode> drop_naps(const PlanProblem& p, const std::vector<IntendedEpisode>& in) {
-  std::vector<int> gap_of;
-  std::vector<double> length;
-  for (const IntendedEpisode& e : in) {
-    gap_of.push_back(e.gap);
-    length.push_back(e.wake - e.onset);
-  }
-  const std::vector<bool> nap = nap_flags(p, gap_of, length);
+  std::vector<Interval> iv;
+  for (const IntendedEpisode& e : in) iv.push_back({e.onset, e.wake});
+  const std::vector<bool> nap = nap_flags(p, iv);
   std::vector<IntendedEpisode> out;
   for (size_t i = 0; i < in.size(); ++i)
     if (!nap[i]) out.push_back(in[i]);

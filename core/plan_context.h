@@ -51,11 +51,12 @@ std::vector<IntendedEpisode> intended_from_intervals(const PlanProblem& problem,
                                                      const std::vector<Interval>& sleep,
                                                      EpisodeKind kind = EpisodeKind::kMain);
 
-// Naps, as vigil counts them: each free gap between shifts has room for one main sleep per started
-// 24 h; when it holds more episodes than that, the longest ones are its main sleeps and the others
-// are naps (the paper's late nap: an extra sleep besides that day's main sleep). A plan without naps
-// has at most one episode per gap and started day.
-int main_sleeps_allowed(const FreeGap& gap);
+// Naps, as vigil counts them (the paper's late nap: an extra sleep before a shift besides that
+// day's main sleep): an episode is a nap when it is the last sleep of a free gap that ends at a
+// shift, lasts less than kMaxNapHours, and either its gap holds another sleep (that day's main
+// sleep) or the gap is the window's first, entered awake, and it begins less than kNapWithinHours
+// after the periodic solution's last sleep before the window ended. Every other episode is main.
+inline constexpr double kNapWithinHours = 18.0;
 void label_naps(const PlanProblem& problem, std::vector<PlannedEpisode>& episodes);
 // The intended episodes that label_naps would call main (for plans without naps).
 std::vector<IntendedEpisode> drop_naps(const PlanProblem& problem,

@@ -98,6 +98,7 @@ class Problem {
       const EpisodeKind kind = e.source >= 0 ? in.episodes[e.source].kind : EpisodeKind::kMain;
       out.episodes.push_back({gap, e.onset, e.wake, kind});
     }
+    if (!ctx_.problem.naps) out.episodes = drop_naps(ctx_.problem, out.episodes);
     return out;
   }
 
@@ -290,7 +291,10 @@ std::vector<Start> make_starts(const PlanContext& ctx, const PlanOptimizerOption
   std::vector<Start> starts;
   starts.push_back({"periodic guess", {habitual, intended_from_intervals(p, intervals(periodic))}});
   if (o.method == PlanMethod::kGradientDescent) {
-    if (!p.naps) starts[0].input.episodes = drop_naps(p, starts[0].input.episodes);
+    // The paper's runs: the periodic guess, with a late nap before each shift when naps are
+    // allowed ("late nap begins when H = H+ and ends when H = H- or work time is reached").
+    starts[0].input.episodes = p.naps ? with_naps(p, starts[0].input.episodes)
+                                      : drop_naps(p, starts[0].input.episodes);
     return starts;
   }
   starts.push_back({"spontaneous sleep", {habitual, intended_from_intervals(p, intervals(spontaneous))}});
@@ -313,11 +317,13 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
   PlanOutcome out;
   PlanContext ctx(p);
   Problem problem(ctx, o);
-  Search search{o, Clock::now()};
+  Search search{o, Clock::now(), 0, -std::numeric_limits<double>::infinity(), {}, false, false,
+                -std::numeric_limits<double>::infinity(), {}};
   std::vector<Start> starts = make_starts(ctx, o);
   out.starts = static_cast<int>(starts.size());
   bool all_converged = true;
   std::string best_name;
+  std::vector<TunableInput> final_inputs;  // the last candidates of the default method
   if (o.method == PlanMethod::kGradientDescent) {
     bool c = false;
     gradient_descent(problem, search, starts[0].input, &c);
@@ -331,7 +337,7 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
       double J;
       bool converged;
     };
-    std::vector<Candidate> pool;
+    std::vector<Candidate> pool, finalists;
     for (size_t i = 0; i < starts.size(); ++i) pool.push_back({i, starts[i].input, -INFINITY, false});
     int budget = std::max(10, o.max_iterations_per_start / 8);
     while (!pool.empty() && !search.should_stop()) {
@@ -347,6 +353,7 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
         if (search.best > before) best_name = starts[c.start].name;
       }
       std::sort(pool.begin(), pool.end(), [](const Candidate& a, const Candidate& b) { return a.J > b.J; });
+      if (pool.size() <= 2) finalists.assign(pool.begin(), pool.end());
       if (pool.size() == 1) {
         all_converged = pool[0].converged;
         break;
@@ -354,6 +361,7 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
       pool.resize((pool.size() + 1) / 2);
       budget *= 2;
     }
+    for (const Candidate& c : finalists) final_inputs.push_back(c.input);
   }
   out.termination = search.cancelled ? PlanTermination::kCancelled
                     : (search.hit_limit || !all_converged) ? PlanTermination::kIterationLimit
@@ -361,9 +369,21 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
   out.iterations = search.iterations;
   out.evaluations = problem.evaluations;
   out.structure = best_name;
-  TunableInput best = search.best_input.drive.empty() ? starts[0].input : search.best_input;
-  out.schedule = finalise_schedule(ctx, problem.project(best), o.final_step_hours, o.output_step_hours);
-  out.metrics = evaluate_schedule(p, out.schedule, o.final_step_hours, o.output_step_hours);
+  // The final pass (1-minute step, comfort windows re-enforced, whole seconds) can move a plan a
+  // little; of the best point and the last two candidates, keep the best after it.
+  std::vector<TunableInput> finals = {search.best_input.drive.empty() ? starts[0].input
+                                                                      : search.best_input};
+  for (const TunableInput& f : final_inputs) finals.push_back(f);
+  bool first = true;
+  for (const TunableInput& f : finals) {
+    PlanSchedule s = finalise_schedule(ctx, problem.project(f), o.final_step_hours, o.output_step_hours);
+    PlanMetrics m = evaluate_schedule(p, s, o.final_step_hours, o.output_step_hours);
+    if (first || m.objective > out.metrics.objective) {
+      out.schedule = std::move(s);
+      out.metrics = m;
+    }
+    first = false;
+  }
   out.seconds = std::chrono::duration<double>(Clock::now() - search.started).count();
   return out;
 }

@@ -105,7 +105,7 @@ class TunableScheduleRun::Walker {
       }
       if (gap < 0) {  // in a shift: awake, nothing to decide
         if (beta_ == 1) wake(t, SwitchCause::kShiftStart, {});
-        step_to(t, t1, at, {});
+        advance(t1 - t, at, {});
         at = {};
         continue;
       }
@@ -125,7 +125,7 @@ class TunableScheduleRun::Walker {
         const double sign = beta_ ? -1.0 : 1.0;  // awake: D_v rising to the level; asleep: falling
         State Y;
         double quad;
-        step(X_, ts - tc, &Y, &quad);
+        step(X_, ts - tc, &Y, &quad, record_ ? &stages_ : nullptr);
         const double g0 = sign * (m_.drive(X_) - level);
         const double g1 = sign * (m_.drive(Y) - level);
         if (g0 < 0 && g1 >= 0) {
@@ -140,8 +140,7 @@ class TunableScheduleRun::Walker {
             te = later ? std::min(round_seconds_up(te), ts) : std::max(round_seconds_down(te), tc);
             en = {};
           }
-          record_step(X_, te - tc, at, en);
-          X_ = advance(X_, te - tc);
+          advance(te - tc, at, en);
           if (record_ && !round_) r_.events_.push_back({static_cast<int>(r_.steps_.size()) - 1, sign});
           tc = te;
           tc_ = tc;
@@ -149,7 +148,7 @@ class TunableScheduleRun::Walker {
           on_event(at);  // a rounded event time may sit just short of the level: switch anyway
           continue;
         }
-        record_step(X_, ts - tc, at, ts_node);
+        record_step(X_, ts - tc, at, ts_node, stages_);
         J_ += weight_ * quad;
         X_ = Y;
         tc = ts;
@@ -206,8 +205,12 @@ class TunableScheduleRun::Walker {
     return (episode_ >= 0 && armed_) ? lv_.wake_max : lv_.wake_threshold;
   }
 
+  // A forced sleep needs room before the gap ends; without naps it must not become one (a sleep
+  // woken by the next shift shorter than kMaxNapHours), so it needs that much room.
   bool forced_sleep_allowed(double t) const {
-    return in_.forced_sleep && r_.gaps_[gap_].end - t >= kMinForcedSleepHours;
+    const FreeGap& g = r_.gaps_[gap_];
+    const double room = (g.before_shift && !r_.problem_.naps) ? kMaxNapHours : kMinForcedSleepHours;
+    return in_.forced_sleep && g.end - t >= room;
   }
 
   // Decisions at a knot (before stepping from it).
@@ -294,32 +297,40 @@ class TunableScheduleRun::Walker {
   }
 
   // --- numerics ---
-  void step(const State& X, double h, State* Y, double* quad) const {
-    State k1, k2, k3, k4, Z;
+  struct Stages {
+    std::array<State, 4> Y, k;
+    std::array<double, 4> a;
+  };
+  // One RK4 step; with `st` it keeps the stages for the adjoint.
+  void step(const State& X, double h, State* Y, double* quad, Stages* st = nullptr) const {
+    State k1, k2, k3, k4, Z2, Z3, Z4;
     const double a1 = m_.rates(X, beta_, alpha_, k1);
-    for (int i = 0; i < N; ++i) Z[i] = X[i] + 0.5 * h * k1[i];
-    const double a2 = m_.rates(Z, beta_, alpha_, k2);
-    for (int i = 0; i < N; ++i) Z[i] = X[i] + 0.5 * h * k2[i];
-    const double a3 = m_.rates(Z, beta_, alpha_, k3);
-    for (int i = 0; i < N; ++i) Z[i] = X[i] + h * k3[i];
-    const double a4 = m_.rates(Z, beta_, alpha_, k4);
+    for (int i = 0; i < N; ++i) Z2[i] = X[i] + 0.5 * h * k1[i];
+    const double a2 = m_.rates(Z2, beta_, alpha_, k2);
+    for (int i = 0; i < N; ++i) Z3[i] = X[i] + 0.5 * h * k2[i];
+    const double a3 = m_.rates(Z3, beta_, alpha_, k3);
+    for (int i = 0; i < N; ++i) Z4[i] = X[i] + h * k3[i];
+    const double a4 = m_.rates(Z4, beta_, alpha_, k4);
     for (int i = 0; i < N; ++i) (*Y)[i] = X[i] + h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
     *quad = h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4);
+    if (st) {
+      st->Y = {X, Z2, Z3, Z4};
+      st->k = {k1, k2, k3, k4};
+      st->a = {a1, a2, a3, a4};
+    }
   }
-  State advance(const State& X, double h) {
+  // Steps the current state by h, adds the quadrature and records the step.
+  void advance(double h, Node start, Node end) {
     State Y;
     double q;
-    step(X, h, &Y, &q);
+    step(X_, h, &Y, &q, record_ ? &stages_ : nullptr);
+    record_step(X_, h, start, end, stages_);
     J_ += weight_ * q;
-    return Y;
+    X_ = Y;
   }
-  void step_to(double t, double t1, Node start, Node end) {
-    record_step(X_, t1 - t, start, end);
-    X_ = advance(X_, t1 - t);
-  }
-  void record_step(const State& X, double h, Node start, Node end) {
+  void record_step(const State& X, double h, Node start, Node end, const Stages& st) {
     if (!record_) return;
-    r_.steps_.push_back({X, h, alpha_, weight_, cell_, beta_, start, end});
+    r_.steps_.push_back({X, st.Y, st.k, st.a, h, alpha_, weight_, cell_, beta_, start, end});
   }
 
   // Root in (0, 1] of theta -> sign (D_v(RK4(X, theta h)) - level), Illinois method to 1e-13 h.
@@ -363,6 +374,7 @@ class TunableScheduleRun::Walker {
   double J_ = 0.0, alpha_ = 0.0, weight_ = 0.0;
   int cell_ = -1;
   double tc_ = 0.0;
+  Stages stages_{};
   int gap_ = -1, pending_ = -1, episode_ = -1;
   bool armed_ = false;
 };
@@ -384,17 +396,21 @@ struct StepAdjoint {
   double bh;
 };
 
-StepAdjoint reverse_step(const HybridPrModel& m, const State& X, double h, int beta, double alpha,
+// The stage states Y, rates k and alertness a come from the forward pass. `J` holds the four
+// stage Jacobians (computed once per step and shared by the two sweeps an event step needs).
+struct StageJacobians {
+  double J[4][16], da[4][4], dA[4][4];
+};
+
+void stage_jacobians(const HybridPrModel& m, const std::array<State, 4>& Y, int beta, double alpha,
+                     StageJacobians* out) {
+  for (int s = 0; s < 4; ++s) m.jacobian(Y[s], beta, alpha, out->J[s], out->da[s], out->dA[s]);
+}
+
+StepAdjoint reverse_step(const std::array<State, 4>& Y, const std::array<State, 4>& k,
+                         const std::array<double, 4>& a, const StageJacobians& jac, double h,
                          const State& lam1, double w) {
-  State Y[4], k[4];
-  double a[4];
-  Y[0] = X;
-  a[0] = m.rates(Y[0], beta, alpha, k[0]);
   const double c[3] = {0.5 * h, 0.5 * h, h};
-  for (int s = 1; s < 4; ++s) {
-    for (int i = 0; i < N; ++i) Y[s][i] = X[i] + c[s - 1] * k[s - 1][i];
-    a[s] = m.rates(Y[s], beta, alpha, k[s]);
-  }
   const double b[4] = {1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0};
   StepAdjoint r{};
   State bk[4];
@@ -407,8 +423,9 @@ StepAdjoint reverse_step(const HybridPrModel& m, const State& X, double h, int b
   r.bh += w * (b[0] * a[0] + b[1] * a[1] + b[2] * a[2] + b[3] * a[3]);
   const double dc_dh[3] = {0.5, 0.5, 1.0};
   for (int s = 3; s >= 0; --s) {
-    double J[16], da[4], dA[4];
-    m.jacobian(Y[s], beta, alpha, J, da, dA);
+    const double* J = jac.J[s];
+    const double* da = jac.da[s];
+    const double* dA = jac.dA[s];
     const double ba = w * h * b[s];
     State bY;
     for (int j = 0; j < N; ++j) {
@@ -450,13 +467,15 @@ TunableGradient TunableScheduleRun::gradient(const TunableInput& input) const {
   State lam{};
   for (size_t si = steps_.size(); si-- > 0;) {
     const Step& s = steps_[si];
-    StepAdjoint ad = reverse_step(model_, s.X0, s.h, s.beta, s.alpha, lam, s.weight);
+    StageJacobians jac;
+    stage_jacobians(model_, s.Y, s.beta, s.alpha, &jac);
+    StepAdjoint ad = reverse_step(s.Y, s.k, s.a, jac, s.h, lam, s.weight);
     const int e = event_of_step[si];
     if (e >= 0) {
       // The step ends at a root of g = sign (D_v - level): its length depends on X0 and alpha.
       State grad_g;
       for (int i = 0; i < N; ++i) grad_g[i] = events_[e].sign * grad_dv[i];
-      const StepAdjoint tangent = reverse_step(model_, s.X0, s.h, s.beta, s.alpha, grad_g, 0.0);
+      const StepAdjoint tangent = reverse_step(s.Y, s.k, s.a, jac, s.h, grad_g, 0.0);
       const double c = (ad.bh + bar_event[e]) / tangent.bh;
       for (int i = 0; i < N; ++i) ad.bx[i] -= c * tangent.bx[i];
       ad.balpha -= c * tangent.balpha;

@@ -21,6 +21,7 @@
 // comfort limit its gradient is zero.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "core/hybrid_pr.h"
@@ -58,6 +59,8 @@ struct TunableInput {
 };
 
 inline constexpr double kMinForcedSleepHours = 1.0;
+// The longest sleep that counts as a nap (see label_naps in core/plan_context.h).
+inline constexpr double kMaxNapHours = 4.0;
 
 struct TunableGradient {
   std::vector<double> drive;  // dJ/dv per light cell
@@ -95,6 +98,8 @@ class TunableScheduleRun {
   // One RK4 (sub)step as the adjoint needs it.
   struct Step {
     HybridPrModel::State X0;
+    std::array<HybridPrModel::State, 4> Y, k;  // RK4 stage states and rates
+    std::array<double, 4> a;                   // stage alertness
     double h;
     double alpha;
     double weight;  // 1 where the objective counts, else 0

@@ -36,10 +36,10 @@ struct Row {
 
 void print(std::ostream& out, const std::vector<Row>& rows) {
   char buf[512];
-  std::snprintf(buf, sizeof buf, "%-62s %-16s %-16s %s\n", "figure", "paper", "vigil", "verdict");
-  out << buf << std::string(114, '-') << "\n";
+  std::snprintf(buf, sizeof buf, "%-62s %-16s %-26s %s\n", "figure", "paper", "vigil", "verdict");
+  out << buf << std::string(124, '-') << "\n";
   for (const Row& r : rows) {
-    std::snprintf(buf, sizeof buf, "%-62s %-16s %-16s %s\n", r.what.c_str(), r.paper.c_str(),
+    std::snprintf(buf, sizeof buf, "%-62s %-16s %-26s %s\n", r.what.c_str(), r.paper.c_str(),
                   r.vigil.c_str(), r.verdict.c_str());
     out << buf;
   }
@@ -161,7 +161,7 @@ void print_optimisation(std::ostream& out) {
   {
     const std::string pre = pre_shift_sleep(no_naps, nonaps_def.schedule);
     const bool any = pre.find_first_of("0123456789") != std::string::npos;
-    rows.push_back({"3 nights, no naps: sleep ending at each shift's start [h] (default)", "none", pre,
+    rows.push_back({"3 nights, no naps: sleep ending at shift start [h] (default)", "none", pre,
                     any ? "a late nap by the paper's reading (tests/plan_scenarios_test.cpp)" : "none, as the paper"});
   }
   mean_row("3 nights, no naps: mean A on shift (gradient_descent)", kNightsNoNapsMeanOnShift,

@@ -211,6 +211,20 @@ TEST_CASE("each invalid plan field is named by its JSON pointer", "[api][plan_re
     worker["shifts"][0] = interval("2026-03-01T09:00:00+01:00", "2026-03-01T17:00:00+01:00");
     CHECK(pointers_of(req) == Pointers{"/workers/0/shifts/0/start"});
   }
+  SECTION("more shifts or light limits than a worker may have") {
+    json many = json::array();
+    for (std::size_t i = 0; i <= vigil::api::kMaxShiftsPerWorker; ++i)
+      many.push_back(interval("2026-03-02T23:00:00+01:00", "2026-03-03T07:00:00+01:00"));
+    worker["shifts"] = many;
+    CHECK(pointers_of(req) == Pointers{"/workers/0/shifts"});
+    CHECK_THAT(first_detail(req), Catch::Contains("at most 200"));
+    worker["shifts"] = base()["workers"][0]["shifts"];
+    json limits = json::array();
+    for (std::size_t i = 0; i <= vigil::api::kMaxLightLimitsPerWorker; ++i)
+      limits.push_back(interval("2026-03-02T09:00:00+01:00", "2026-03-02T10:00:00+01:00"));
+    worker["light_limits"] = limits;
+    CHECK(pointers_of(req) == Pointers{"/workers/0/light_limits"});
+  }
   SECTION("horizon end before or at its start") {
     req["horizon"]["end"] = "2026-03-02T07:00:00Z";  // 08:00+01:00
     CHECK(pointers_of(req) == Pointers{"/horizon/end"});
