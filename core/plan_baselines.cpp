@@ -1,7 +1,10 @@
 // The schedules every plan is compared with (spontaneous sleep, the paper's periodic-solution
 // initial guess) and the helpers the optimiser shares with them.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <map>
+#include <mutex>
 
 #include "core/plan_context.h"
 #include "core/simulation.h"
@@ -69,7 +72,7 @@ std::vector<IntendedEpisode> intended_from_intervals(const PlanProblem& p,
 
 namespace {
 // End of the periodic solution's last sleep before t = 0 (its episodes repeat daily).
-double previous_wake_before_window(const PlanProblem& p) {
+double previous_wake_before_window_uncached(const PlanProblem& p) {
   Scenario ref;
   ref.duration_hours = 48.0;
   ref.clock_hour_at_start = p.clock_hour_at_start;
@@ -82,6 +85,25 @@ double previous_wake_before_window(const PlanProblem& p) {
     return e.end - 24.0 * std::ceil(e.end / 24.0);
   }
   return -1e9;
+}
+
+// Memoised like the entrainment it derives from: it depends on (light, clock hour, tau) only.
+double previous_wake_before_window(const PlanProblem& p) {
+  using Key = std::array<double, 5>;
+  static std::mutex mutex;
+  static std::map<Key, double> memo;
+  const Key key{p.habitual_light.on_hour, p.habitual_light.off_hour, p.habitual_light.lux,
+                p.clock_hour_at_start, p.tau_hours};
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = memo.find(key);
+    if (it != memo.end()) return it->second;
+  }
+  const double v = previous_wake_before_window_uncached(p);
+  std::lock_guard<std::mutex> lock(mutex);
+  if (memo.size() >= kEntrainmentMemoSize) memo.clear();
+  memo.emplace(key, v);
+  return v;
 }
 
 // Nap flags for episodes given as (onset, wake), in time order.

@@ -279,13 +279,8 @@ std::vector<Start> make_starts(const PlanContext& ctx, const PlanOptimizerOption
     for (const PlannedEpisode& e : s.episodes) v.push_back({e.onset, e.wake});
     return v;
   };
-  std::vector<double> habitual, mid;
-  for (size_t i = 0; i < p.light.size(); ++i) {
-    const double lux = habitual_lux(p)[i];
-    habitual.push_back(TunableScheduleRun::drive_from_lux(lux, ctx.model));
-    mid.push_back(0.5 * (TunableScheduleRun::drive_from_lux(p.light[i].min_lux, ctx.model) +
-                         TunableScheduleRun::drive_from_lux(p.light[i].max_lux, ctx.model)));
-  }
+  std::vector<double> habitual;
+  for (double lux : habitual_lux(p)) habitual.push_back(TunableScheduleRun::drive_from_lux(lux, ctx.model));
   const PlanSchedule periodic = periodic_guess_schedule(p, o.optimisation_step_hours);
   const PlanSchedule spontaneous = spontaneous_schedule(p, o.optimisation_step_hours);
   std::vector<Start> starts;
@@ -306,8 +301,8 @@ std::vector<Start> make_starts(const PlanContext& ctx, const PlanOptimizerOption
   }
   if (!p.naps)
     for (Start& s : starts) s.input.episodes = drop_naps(p, s.input.episodes);
-  const size_t n = starts.size();
-  for (size_t i = 0; i < n; ++i) starts.push_back({starts[i].name + ", mid light", {mid, starts[i].input.episodes}});
+  // (A mid-range light start per structure was tried: it never won on the paper's scenarios and
+  // doubled the cost.)
   return starts;
 }
 
