@@ -365,12 +365,16 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
   out.evaluations = problem.evaluations;
   out.structure = best_name;
   // The final pass (1-minute step, comfort windows re-enforced, whole seconds) can move a plan a
-  // little; of the best point and the last two candidates, keep the best after it.
+  // little, or more when it drops a sleep that became a nap; of the best point and the last two
+  // candidates, keep the best after it.
   std::vector<TunableInput> finals = {search.best_input.drive.empty() ? starts[0].input
                                                                       : search.best_input};
   for (const TunableInput& f : final_inputs) finals.push_back(f);
+  // The others are tried only if the best one lost more than 1% (of |J|, at least 0.1) there.
   bool first = true;
   for (const TunableInput& f : finals) {
+    if (!first && out.metrics.objective >= search.best - std::max(0.1, 0.01 * std::fabs(search.best)))
+      break;
     PlanSchedule s = finalise_schedule(ctx, problem.project(f), o.final_step_hours, o.output_step_hours);
     PlanMetrics m = evaluate_schedule(p, s, o.final_step_hours, o.output_step_hours);
     if (first || m.objective > out.metrics.objective) {
