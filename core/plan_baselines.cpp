@@ -14,6 +14,7 @@ namespace vigil {
 
 namespace {
 constexpr double kSameTime = 1e-9;
+}  // namespace
 
 SwitchCause onset_cause_at(const PlanProblem& p, double t) {
   if (t <= kSameTime) return SwitchCause::kWindowStart;
@@ -28,7 +29,6 @@ SwitchCause wake_cause_at(const PlanProblem& p, double t) {
   return SwitchCause::kScheduled;
 }
 
-// D_v at every episode bound, read off the explicit-sleep simulation (the bounds are its knots).
 void annotate_drives(const PlanProblem& p, PlanSchedule& schedule, double step) {
   SimulationOptions o;
   o.model_step_hours = step;
@@ -46,7 +46,6 @@ void annotate_drives(const PlanProblem& p, PlanSchedule& schedule, double step) 
     e.wake_drive = drive_at(e.wake);
   }
 }
-}  // namespace
 
 std::vector<double> habitual_lux(const PlanProblem& p) {
   std::vector<double> lux;

@@ -56,6 +56,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/illinois.h"
 #include "core/plan_context.h"
 #include "core/simulation.h"
 #include "core/trace_builder.h"
@@ -100,64 +101,10 @@ double switch_due(const HybridPrModel& m, const State& X, int beta, double alpha
   return std::min(threshold - Dv, -awake_drive_rate(m, X, alpha_I));
 }
 
-// Root of theta -> switch_due(RK4(X, theta h)) in (0, 1], given switch_due(X) < 0 <= at theta = 1
-// (Illinois method, as in core/switched_rk4.h). Returns the end on the "due" side.
+// Root of theta -> switch_due(RK4(X, theta h)) in (0, 1], given switch_due(X) < 0 <= at theta = 1.
 double locate(const HybridPrModel& m, const State& X, int beta, double alpha_I, double h) {
-  double lo = 0.0, hi = 1.0;
-  double f_lo = switch_due(m, X, beta, alpha_I);
-  double f_hi = switch_due(m, rk4(m, X, beta, alpha_I, h), beta, alpha_I);
-  int side = 0;
-  for (int it = 0; it < 100 && (hi - lo) * h > 1e-11; ++it) {
-    double th = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-    if (!(th > lo && th < hi)) th = 0.5 * (lo + hi);
-    const double f = switch_due(m, rk4(m, X, beta, alpha_I, th * h), beta, alpha_I);
-    if (f >= 0) {
-      hi = th;
-      f_hi = f;
-      if (side == 1) f_lo *= 0.5;
-      side = 1;
-    } else {
-      lo = th;
-      f_lo = f;
-      if (side == -1) f_hi *= 0.5;
-      side = -1;
-    }
-  }
-  return hi;
-}
-
-SwitchCause onset_cause_at(const PlanProblem& p, double t) {
-  if (t <= kSameTime) return SwitchCause::kWindowStart;
-  for (const Interval& s : p.shifts)
-    if (std::fabs(s.end - t) <= kSameTime) return SwitchCause::kShiftEnd;
-  return SwitchCause::kScheduled;
-}
-
-SwitchCause wake_cause_at(const PlanProblem& p, double t) {
-  if (t >= p.duration_hours - kSameTime) return SwitchCause::kWindowEnd;
-  for (const Interval& s : p.shifts)
-    if (std::fabs(s.start - t) <= kSameTime) return SwitchCause::kShiftStart;
-  return SwitchCause::kScheduled;
-}
-
-// D_v at every episode bound as `vigil simulate` sees it (the bounds are knots of its run).
-void annotate_drives(const PlanProblem& p, PlanSchedule& schedule, double step) {
-  SimulationOptions o;
-  o.model_step_hours = step;
-  o.keep_dense = true;
-  const SimulationResult r = simulate(ModelKind::kHybridPr, schedule_scenario(p, schedule), o);
-  if (r.dense.empty()) return;
-  params::PhillipsRobinson pr;
-  auto drive_at = [&](double t) {
-    auto it = std::lower_bound(r.dense.begin(), r.dense.end(), t - 1e-9,
-                               [](const DenseSample& d, double v) { return d.t < v; });
-    if (it == r.dense.end()) it = r.dense.end() - 1;
-    return sleep_drive(it->H, it->x, it->xc, pr);
-  };
-  for (PlannedEpisode& e : schedule.episodes) {
-    e.onset_drive = drive_at(e.onset);
-    e.wake_drive = drive_at(e.wake);
-  }
+  auto g = [&](double th) { return switch_due(m, rk4(m, X, beta, alpha_I, th * h), beta, alpha_I); };
+  return illinois_root(g, switch_due(m, X, beta, alpha_I), g(1.0), h, 1e-11);
 }
 
 }  // namespace

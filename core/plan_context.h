@@ -62,6 +62,14 @@ void label_naps(const PlanProblem& problem, std::vector<PlannedEpisode>& episode
 std::vector<IntendedEpisode> drop_naps(const PlanProblem& problem,
                                        const std::vector<IntendedEpisode>& episodes);
 
+// Why a switch at t happened there, judged by position alone: the window's ends and shift bounds
+// are forced causes; anything else is scheduled (for schedules not produced by the tunable run).
+SwitchCause onset_cause_at(const PlanProblem& problem, double t);
+SwitchCause wake_cause_at(const PlanProblem& problem, double t);
+// D_v at every episode bound, read off the explicit-sleep simulation at `step` (the bounds are
+// knots of that run, exactly as `vigil simulate` sees them).
+void annotate_drives(const PlanProblem& problem, PlanSchedule& schedule, double step);
+
 // The final pass: requested times rounded to whole seconds, light rounded to 0.01 lux within its
 // bounds, comfort windows enforced at `step`; returns the schedule as written in a plan.
 PlanSchedule finalise_schedule(const PlanContext& ctx, const TunableInput& input, double step,

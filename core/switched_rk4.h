@@ -16,6 +16,7 @@
 #include <limits>
 #include <vector>
 
+#include "core/illinois.h"
 #include "core/scenario.h"
 #include "core/simulation.h"
 #include "core/time_grid.h"
@@ -193,27 +194,9 @@ class SwitchedRk4 {
 
   // Root of theta -> switch(RK4(X, theta h)) in (0, 1]; switch(X) < 0 <= switch(RK4(X, h)).
   double locate_switch(const State& X, int beta, double alpha_I, double h) {
-    double lo = 0.0, hi = 1.0, q;
-    double f_lo = m_.switch_function(X, beta);
-    double f_hi = m_.switch_function(step(X, beta, alpha_I, h, &q), beta);
-    int side = 0;
-    for (int it = 0; it < 60 && (hi - lo) * h > 1e-11; ++it) {
-      double th = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-      if (!(th > lo && th < hi)) th = 0.5 * (lo + hi);
-      const double f = m_.switch_function(step(X, beta, alpha_I, th * h, &q), beta);
-      if (f >= 0) {
-        hi = th;
-        f_hi = f;
-        if (side == 1) f_lo *= 0.5;  // Illinois: avoid a stagnant end point
-        side = 1;
-      } else {
-        lo = th;
-        f_lo = f;
-        if (side == -1) f_hi *= 0.5;
-        side = -1;
-      }
-    }
-    return hi;
+    double q;
+    auto g = [&](double th) { return m_.switch_function(step(X, beta, alpha_I, th * h, &q), beta); };
+    return illinois_root(g, m_.switch_function(X, beta), g(1.0), h, 1e-11, 60);
   }
 
   void record_dense(SimulationResult* r, double t, const State& X, int beta) {

@@ -1,5 +1,7 @@
 #include "core/tunable_schedule.h"
 
+#include "core/illinois.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -333,7 +335,7 @@ class TunableScheduleRun::Walker {
     r_.steps_.push_back({X, st.Y, st.k, st.a, h, alpha_, weight_, cell_, beta_, start, end});
   }
 
-  // Root in (0, 1] of theta -> sign (D_v(RK4(X, theta h)) - level), Illinois method to 1e-13 h.
+  // Root in (0, 1] of theta -> sign (D_v(RK4(X, theta h)) - level), to 1e-13 h.
   double locate(const State& X, double h, double level, double sign) const {
     auto g = [&](double th) {
       State Y;
@@ -341,26 +343,7 @@ class TunableScheduleRun::Walker {
       step(X, th * h, &Y, &q);
       return sign * (m_.drive(Y) - level);
     };
-    double lo = 0.0, hi = 1.0, f_lo = g(0.0), f_hi = g(1.0);
-    int side = 0;
-    for (int it = 0; it < 100 && (hi - lo) * h > 1e-13; ++it) {
-      double th = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-      if (!(th > lo && th < hi)) th = 0.5 * (lo + hi);
-      const double f = g(th);
-      if (f >= 0) {
-        hi = th;
-        f_hi = f;
-        if (side == 1) f_lo *= 0.5;
-        side = 1;
-      } else {
-        lo = th;
-        f_lo = f;
-        if (side == -1) f_hi *= 0.5;
-        side = -1;
-      }
-      if (f == 0) break;
-    }
-    return hi;
+    return illinois_root(g, g(0.0), g(1.0), h, 1e-13);
   }
 
   TunableScheduleRun& r_;
