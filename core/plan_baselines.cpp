@@ -47,6 +47,15 @@ void annotate_drives(const PlanProblem& p, PlanSchedule& schedule, double step) 
   }
 }
 
+Scenario habitual_scenario(const PlanProblem& p, double duration) {
+  Scenario s;
+  s.duration_hours = duration;
+  s.clock_hour_at_start = p.clock_hour_at_start;
+  s.habitual_light = p.habitual_light;
+  s.tau_hours = p.tau_hours;
+  return s;
+}
+
 std::vector<double> habitual_lux(const PlanProblem& p) {
   std::vector<double> lux;
   for (const LightCell& c : p.light) {
@@ -72,11 +81,7 @@ std::vector<IntendedEpisode> intended_from_intervals(const PlanProblem& p,
 namespace {
 // End of the periodic solution's last sleep before t = 0 (its episodes repeat daily).
 double previous_wake_before_window_uncached(const PlanProblem& p) {
-  Scenario ref;
-  ref.duration_hours = 48.0;
-  ref.clock_hour_at_start = p.clock_hour_at_start;
-  ref.habitual_light = p.habitual_light;
-  ref.tau_hours = p.tau_hours;
+  const Scenario ref = habitual_scenario(p, 48.0);
   const SimulationResult r = simulate(ModelKind::kHybridPr, ref);
   for (const SleepEpisode& e : r.sleep_episodes) {
     // Skip the sleep in progress at t = 0 (an episode of the window) and the clipped last one.
@@ -191,12 +196,8 @@ PlanSchedule finalise_schedule(const PlanContext& ctx, const TunableInput& input
 }
 
 PlanSchedule spontaneous_schedule(const PlanProblem& p, double step) {
-  Scenario s;
-  s.duration_hours = p.duration_hours;
-  s.clock_hour_at_start = p.clock_hour_at_start;
-  s.habitual_light = p.habitual_light;
+  Scenario s = habitual_scenario(p, p.duration_hours);
   s.shifts = p.shifts;
-  s.tau_hours = p.tau_hours;
   // The habitual light within the plan's light limits (workplace lighting applies to everyone).
   const std::vector<double> lux = habitual_lux(p);
   for (size_t i = 0; i < p.light.size(); ++i) s.light.push_back({p.light[i].start, p.light[i].end, lux[i]});
@@ -223,11 +224,7 @@ PlanSchedule spontaneous_schedule(const PlanProblem& p, double step) {
 // onto its comfort windows in time order (steps 3-6) -- here by the causal projection of the
 // tunable run, which also starts a sleep when D_v reaches 3.43 in free time.
 PlanSchedule periodic_guess_schedule(const PlanProblem& p, double step) {
-  Scenario ref;
-  ref.duration_hours = p.duration_hours;
-  ref.clock_hour_at_start = p.clock_hour_at_start;
-  ref.habitual_light = p.habitual_light;
-  ref.tau_hours = p.tau_hours;
+  const Scenario ref = habitual_scenario(p, p.duration_hours);
   SimulationOptions o;
   o.model_step_hours = step;
   const SimulationResult r = simulate(ModelKind::kHybridPr, ref, o);

@@ -42,6 +42,10 @@ struct PlanContext {
   }
 };
 
+// The worker under the habitual light alone for `duration` hours from the window's start: no
+// shifts, no light overrides, spontaneous sleep (the paper's periodic solution, continued).
+Scenario habitual_scenario(const PlanProblem& problem, double duration);
+
 // Habitual light per cell (the baselines' light and the optimiser's first light guess).
 std::vector<double> habitual_lux(const PlanProblem& problem);
 

@@ -3,19 +3,15 @@
 #include <cmath>
 #include <limits>
 
-#include "core/plan_optimizer.h"
+#include "core/plan_context.h"
 #include "core/simulation.h"
 #include "core/trace_builder.h"
 
 namespace vigil {
 
 Scenario schedule_scenario(const PlanProblem& p, const PlanSchedule& schedule) {
-  Scenario s;
-  s.duration_hours = p.duration_hours;
-  s.clock_hour_at_start = p.clock_hour_at_start;
-  s.habitual_light = p.habitual_light;
+  Scenario s = habitual_scenario(p, p.duration_hours);
   s.shifts = p.shifts;
-  s.tau_hours = p.tau_hours;
   for (size_t i = 0; i < p.light.size() && i < schedule.lux.size(); ++i)
     s.light.push_back({p.light[i].start, p.light[i].end, schedule.lux[i]});
   std::vector<Interval> sleep;
