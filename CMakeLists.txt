@@ -16,6 +16,12 @@ find_package(SUNDIALS 6 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(NLopt REQUIRED)
+# Howard Hinnant's date/tz (Debian libhowardhinnant-date-dev): IANA time zones from the system's
+# tz database (/usr/share/zoneinfo, package tzdata; the target defines USE_OS_TZDB=1).
+find_package(date CONFIG REQUIRED)
+find_package(Boost 1.81 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(spdlog REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # The models' hot loops gain ~10% from -O3; nothing reads errno after a math call, so libm may
@@ -34,13 +40,26 @@ target_link_libraries(vigil_core PUBLIC Eigen3::Eigen SUNDIALS::cvode SUNDIALS::
 # api/: JSON <-> core types, validation, rendering. Shared by the CLI and (later) the HTTP server.
 file(GLOB VIGIL_API_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/api/*.cpp)
 add_library(vigil_api STATIC ${VIGIL_API_SOURCES})
-target_link_libraries(vigil_api PUBLIC vigil_core nlohmann_json::nlohmann_json)
+target_link_libraries(vigil_api PUBLIC vigil_core nlohmann_json::nlohmann_json date::date-tz)
 
-# server/: the `vigil` binary and its subcommands.
+# server/: the `vigil` binary. Everything but main.cpp (subcommands, the plan service, the HTTP
+# layer) is the vigil_server library, which the unit tests link too.
 file(GLOB VIGIL_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/*.cpp)
-add_executable(vigil ${VIGIL_SERVER_SOURCES})
-target_link_libraries(vigil PRIVATE vigil_api CLI11::CLI11)
-target_compile_definitions(vigil PRIVATE VIGIL_VERSION="${PROJECT_VERSION}")
+list(REMOVE_ITEM VIGIL_SERVER_SOURCES ${CMAKE_SOURCE_DIR}/server/main.cpp)
+add_library(vigil_server STATIC ${VIGIL_SERVER_SOURCES})
+target_link_libraries(vigil_server PUBLIC vigil_api Boost::headers Threads::Threads spdlog::spdlog)
+# GET /openapi.yaml serves the repository's openapi.yaml, embedded at build time.
+set(VIGIL_OPENAPI_CPP ${CMAKE_BINARY_DIR}/generated/openapi_yaml.cpp)
+add_custom_command(
+  OUTPUT ${VIGIL_OPENAPI_CPP}
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${CMAKE_SOURCE_DIR}/openapi.yaml -DOUTPUT=${VIGIL_OPENAPI_CPP}
+          -DNAMESPACE=vigil::server -DFUNCTION=openapi_yaml -P ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
+  DEPENDS ${CMAKE_SOURCE_DIR}/openapi.yaml ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
+  COMMENT "Embedding openapi.yaml")
+target_sources(vigil_server PRIVATE ${VIGIL_OPENAPI_CPP})
+target_compile_definitions(vigil_server PUBLIC VIGIL_VERSION="${PROJECT_VERSION}")
+add_executable(vigil ${CMAKE_SOURCE_DIR}/server/main.cpp)
+target_link_libraries(vigil PRIVATE vigil_server CLI11::CLI11)
 
 if(VIGIL_BUILD_TESTS)
   enable_testing()

@@ -3,19 +3,61 @@ info:
   title: vigil
   version: 0.1.0
   summary: Light and sleep schedules for shift workers from a physiology-based alertness model.
+  license:
+    name: Proprietary
+    identifier: LicenseRef-vigil
   description: |
     vigil simulates the hybrid Phillips-Robinson model (and, for comparison, the full PR and the
-    three-process models) of the circadian clock and sleep pressure. This document describes the
-    v1 JSON contract. Today it is served by the command line (`vigil simulate FILE|-` prints
-    exactly the `SimulationResult` below, and prints a `Problem` on standard error with exit code
-    2 for invalid input); the HTTP server that serves the same documents is in progress.
+    three-process models) of the circadian clock and sleep pressure, and plans light and sleep for
+    the workers of a roster so that they are alert on shift.
+
+    `vigil serve` serves this document (also at `GET /openapi.yaml`). The command line gives the
+    same documents: `vigil simulate FILE|-` prints a `SimulationResult`, `vigil optimize FILE|-` a
+    `PlanResult`, and both print a `Problem` on standard error for invalid input.
+
+    **Plans are asynchronous jobs.** `POST /v1/plans` validates the roster and queues it (202 with
+    `Location: /v1/plans/{id}`); CPU workers plan the roster's workers in parallel. Follow a plan by
+    polling `GET /v1/plans/{id}` (it carries `Retry-After` while the plan is unfinished, and
+    `?wait=SECONDS` long-polls until the plan changes), or by the Server-Sent Events of
+    `GET /v1/plans/{id}/events`; then fetch `GET /v1/plans/{id}/result`. `DELETE /v1/plans/{id}`
+    cancels a queued or running plan. Plan ids are 128 random bits (32 hex digits).
+
+    **Errors** are RFC 9457 problem documents (`application/problem+json`, schema `Problem`) whose
+    `errors` name each offending field of the request body by an RFC 6901 JSON Pointer (or a query
+    parameter by `parameter`). On every path: an unknown path is 404; a method the path does not
+    offer is 405 with an `Allow` header; a request body that is not `application/json` (a
+    `charset` parameter, if any, must be UTF-8) is 415; a body over the server's limit
+    (`--body-limit`, default 1 MiB) is 413; request headers over 16 KiB are 431; a request that is
+    not valid HTTP/1.1 is 400; a client that does not send its whole request within
+    `--request-timeout` (default 30 s) is disconnected. `Expect: 100-continue` is honoured: the
+    server answers 100 Continue, or the final error at once if it would refuse the body.
+
+    **Request ids.** A client may send `X-Request-Id` (characters other than letters, digits and
+    `. _ : @ / + = -` are removed; at most 128 are kept); otherwise the server makes one. Every
+    response carries it back in `X-Request-Id`, and the server's log line for the request names it.
 servers:
   - url: http://127.0.0.1:8080
+    description: vigil serve with its defaults
+tags:
+  - name: simulations
+    description: Synchronous model runs for one worker.
+  - name: plans
+    description: Asynchronous roster plans (jobs).
+  - name: operations
+    description: Health, readiness, metrics and this document.
+security: []
 paths:
   /v1/simulations:
+    parameters:
+      - $ref: '#/components/parameters/XRequestId'
     post:
       operationId: simulate
+      tags: [simulations]
       summary: Simulate one worker over a horizon (synchronous).
+      description: |
+        Runs the model on a CPU thread of the server's simulation pool (never on the threads
+        serving connections) and answers with the result. The same document as
+        `vigil simulate`.
       requestBody:
         required: true
         content:
@@ -32,24 +74,324 @@ paths:
       responses:
         '200':
           description: The simulated traces, sleep episodes and summary.
+          headers:
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/SimulationResult'}
-        '400':
-          description: The body is not JSON.
-          content:
-            application/problem+json:
-              schema: {$ref: '#/components/schemas/Problem'}
-        '422':
-          description: The JSON is well formed but a field is missing, mistyped or out of range.
-          content:
-            application/problem+json:
-              schema: {$ref: '#/components/schemas/Problem'}
+        '400': {$ref: '#/components/responses/MalformedJson'}
+        '413': {$ref: '#/components/responses/PayloadTooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/InvalidRequest'}
         '500':
-          description: The numerical solver failed.
+          description: The numerical solver failed, or an internal error.
+          headers:
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
           content:
             application/problem+json:
               schema: {$ref: '#/components/schemas/Problem'}
+        '503': {$ref: '#/components/responses/ServerBusy'}
+  /v1/plans:
+    parameters:
+      - $ref: '#/components/parameters/XRequestId'
+    post:
+      operationId: createPlan
+      tags: [plans]
+      summary: Submit a roster to plan (asynchronous).
+      description: |
+        Validates the plan request at once (422 naming every offending field) and queues it. The
+        queue is bounded (`--queue-limit`); when it is full the answer is 503 with `Retry-After`.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/PlanRequest'}
+            examples:
+              threeNights:
+                summary: One nurse, three night shifts
+                value:
+                  objective: shift_alertness
+                  horizon: {start: "2026-03-02T08:00:00+01:00", end: "2026-03-05T07:00:00+01:00"}
+                  light: {max_lux: 150, step_minutes: 15}
+                  workers:
+                    - id: night-nurse
+                      shifts:
+                        - {start: "2026-03-02T23:00:00+01:00", end: "2026-03-03T07:00:00+01:00"}
+                        - {start: "2026-03-03T23:00:00+01:00", end: "2026-03-04T07:00:00+01:00"}
+                        - {start: "2026-03-04T23:00:00+01:00", end: "2026-03-05T07:00:00+01:00"}
+                      habitual_light: {'on': "06:00", 'off': "22:00", lux: 150}
+                      tau_hours: 24.2
+      responses:
+        '202':
+          description: Accepted and queued. Follow the plan at the URL in Location.
+          headers:
+            Location:
+              description: The plan's status resource, /v1/plans/{id}.
+              schema: {type: string, examples: [/v1/plans/3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60]}
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/PlanCreated'}
+              examples:
+                queued:
+                  value:
+                    id: 3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60
+                    status: queued
+                    created_at: "2026-03-01T10:00:00+00:00"
+        '400': {$ref: '#/components/responses/MalformedJson'}
+        '413': {$ref: '#/components/responses/PayloadTooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/InvalidRequest'}
+        '500': {$ref: '#/components/responses/InternalError'}
+        '503': {$ref: '#/components/responses/QueueFull'}
+    get:
+      operationId: listPlans
+      tags: [plans]
+      summary: List plans, newest first.
+      parameters:
+        - name: status
+          in: query
+          description: Only plans with this status.
+          schema: {$ref: '#/components/schemas/PlanState'}
+        - name: limit
+          in: query
+          description: The most items in one page.
+          schema: {type: integer, minimum: 1, maximum: 1000, default: 100}
+        - name: cursor
+          in: query
+          description: The `next_cursor` of the previous page (opaque).
+          schema: {type: string}
+      responses:
+        '200':
+          description: One page of status documents.
+          headers:
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/PlanList'}
+              examples:
+                onePage:
+                  value:
+                    items:
+                      - id: 3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60
+                        status: succeeded
+                        progress:
+                          workers_done: 1
+                          workers_total: 1
+                          workers: [{id: night-nurse, iteration: 412, objective: -21.5}]
+                        created_at: "2026-03-01T10:00:00+00:00"
+                        started_at: "2026-03-01T10:00:00+00:00"
+                        finished_at: "2026-03-01T10:00:01+00:00"
+                    next_cursor: null
+        '400': {$ref: '#/components/responses/InvalidParameter'}
+        '500': {$ref: '#/components/responses/InternalError'}
+  /v1/plans/{id}:
+    parameters:
+      - $ref: '#/components/parameters/PlanId'
+      - $ref: '#/components/parameters/XRequestId'
+    get:
+      operationId: getPlan
+      tags: [plans]
+      summary: A plan's status and progress.
+      description: |
+        With `wait`, an unfinished plan's answer is held until the plan changes (a new status or
+        progress) or `wait` seconds pass, whichever is first; a finished plan answers at once.
+      parameters:
+        - name: wait
+          in: query
+          description: Long-poll for up to this many seconds.
+          schema: {type: number, minimum: 0, maximum: 30, default: 0}
+      responses:
+        '200':
+          description: The status document.
+          headers:
+            Retry-After:
+              description: Present while the plan is queued or running; seconds before polling again.
+              schema: {type: integer, examples: [1]}
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/PlanStatus'}
+              examples:
+                running:
+                  value:
+                    id: 3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60
+                    status: running
+                    progress:
+                      workers_done: 0
+                      workers_total: 1
+                      workers: [{id: night-nurse, iteration: 57, objective: -23.9}]
+                    created_at: "2026-03-01T10:00:00+00:00"
+                    started_at: "2026-03-01T10:00:00+00:00"
+                    finished_at: null
+        '400': {$ref: '#/components/responses/InvalidParameter'}
+        '404': {$ref: '#/components/responses/PlanNotFound'}
+        '500': {$ref: '#/components/responses/InternalError'}
+    delete:
+      operationId: cancelPlan
+      tags: [plans]
+      summary: Cancel a queued or running plan.
+      description: |
+        A queued plan is cancelled at once; a running one stops at its optimiser's next iteration
+        (well within 200 ms). The record is kept with status `cancelled`.
+      responses:
+        '200':
+          description: Cancelled; the plan's status document.
+          headers:
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/PlanStatus'}
+        '404': {$ref: '#/components/responses/PlanNotFound'}
+        '409':
+          description: The plan has already finished (succeeded, failed or cancelled).
+          headers:
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
+        '500': {$ref: '#/components/responses/InternalError'}
+  /v1/plans/{id}/result:
+    parameters:
+      - $ref: '#/components/parameters/PlanId'
+      - $ref: '#/components/parameters/XRequestId'
+    get:
+      operationId: getPlanResult
+      tags: [plans]
+      summary: A succeeded plan's result.
+      responses:
+        '200':
+          description: The plan, the same document as `vigil optimize`.
+          headers:
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/PlanResult'}
+        '404': {$ref: '#/components/responses/PlanNotFound'}
+        '409':
+          description: |
+            The plan has not succeeded: it is queued or running (then with `Retry-After`), or it
+            failed or was cancelled.
+          headers:
+            Retry-After:
+              description: Present while the plan is queued or running.
+              schema: {type: integer}
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
+        '500': {$ref: '#/components/responses/InternalError'}
+  /v1/plans/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/PlanId'
+      - $ref: '#/components/parameters/XRequestId'
+    get:
+      operationId: streamPlanEvents
+      tags: [plans]
+      summary: A plan's progress as Server-Sent Events.
+      description: |
+        A `text/event-stream`. The first event is the plan's current status document; then one
+        event per change (at most about ten a second). While the plan is queued or running the
+        events are named `progress`; the last event is named `status` and carries the final status
+        document, and then the stream ends. Each event's `id` is the record's version and its
+        `data` one status document (schema `PlanStatus`) on one line. Comment lines
+        (`: heartbeat`) keep idle streams open (every 15 s by default, `--heartbeat`).
+      responses:
+        '200':
+          description: The event stream.
+          headers:
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            text/event-stream:
+              schema:
+                type: string
+                description: 'event: progress|status, id: <version>, data: <PlanStatus JSON>'
+              examples:
+                stream:
+                  value: |
+                    retry: 1000
+
+                    event: progress
+                    id: 3
+                    data: {"id":"3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60","status":"running","progress":{"workers_done":0,"workers_total":1,"workers":[{"id":"night-nurse","iteration":57,"objective":-23.9}]},"created_at":"2026-03-01T10:00:00+00:00","started_at":"2026-03-01T10:00:00+00:00","finished_at":null}
+
+                    : heartbeat
+
+                    event: status
+                    id: 9
+                    data: {"id":"3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60","status":"succeeded","progress":{"workers_done":1,"workers_total":1,"workers":[{"id":"night-nurse","iteration":412,"objective":-21.5}]},"created_at":"2026-03-01T10:00:00+00:00","started_at":"2026-03-01T10:00:00+00:00","finished_at":"2026-03-01T10:00:01+00:00"}
+        '404': {$ref: '#/components/responses/PlanNotFound'}
+        '500': {$ref: '#/components/responses/InternalError'}
+  /healthz:
+    get:
+      operationId: health
+      tags: [operations]
+      summary: Liveness.
+      responses:
+        '200':
+          description: The process serves requests.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Health'}
+              examples:
+                ok: {value: {status: ok}}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '500': {$ref: '#/components/responses/InternalError'}
+  /readyz:
+    get:
+      operationId: ready
+      tags: [operations]
+      summary: Readiness to accept plans.
+      responses:
+        '200':
+          description: The plan service is running and the server is not shutting down.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Health'}
+              examples:
+                ready: {value: {status: ready}}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '503':
+          description: Not ready (starting or shutting down).
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
+  /metrics:
+    get:
+      operationId: metrics
+      tags: [operations]
+      summary: Prometheus metrics.
+      description: |
+        The Prometheus text format (0.0.4): `vigil_http_requests_total{route,method,code}`,
+        `vigil_http_request_duration_seconds{route}` (histogram), `vigil_http_connections`,
+        `vigil_plan_queue_depth`, `vigil_plans_running`, `vigil_plans_finished_total{outcome}`
+        and `vigil_optimiser_seconds_total`.
+      responses:
+        '200':
+          description: The metrics.
+          content:
+            text/plain:
+              schema: {type: string}
+              examples:
+                some:
+                  value: |
+                    # TYPE vigil_plan_queue_depth gauge
+                    vigil_plan_queue_depth 0
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '500': {$ref: '#/components/responses/InternalError'}
+  /openapi.yaml:
+    get:
+      operationId: openapi
+      tags: [operations]
+      summary: This document.
+      responses:
+        '200':
+          description: The OpenAPI document the server was built with.
+          content:
+            application/yaml:
+              schema: {type: string}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '500': {$ref: '#/components/responses/InternalError'}
 components:
   schemas:
     DateTime:
@@ -214,5 +556,387 @@ components:
             type: object
             required: [pointer, detail]
             properties:
-              pointer: {type: string, description: RFC 6901 JSON Pointer into the request}
+              pointer: {type: string, description: 'RFC 6901 JSON Pointer into the request body ("" for the whole request)'}
+              parameter: {type: string, description: 'The query parameter at fault, for errors in the URL.'}
               detail: {type: string}
+    PlanState:
+      type: string
+      enum: [queued, running, succeeded, failed, cancelled]
+    LightLimit:
+      type: object
+      required: [start, end]
+      additionalProperties: false
+      description: |
+        Bounds on the tunable light inside [start, end) (anywhere in the plan window);
+        min_lux = max_lux fixes the light, e.g. workplace lighting.
+      properties:
+        start: {$ref: '#/components/schemas/DateTime'}
+        end: {$ref: '#/components/schemas/DateTime'}
+        min_lux: {type: number, minimum: 0, maximum: 100000, default: 0}
+        max_lux:
+          type: number
+          minimum: 0
+          maximum: 100000
+          description: Defaults to light.max_lux.
+    PlanWorker:
+      type: object
+      required: [id]
+      additionalProperties: false
+      properties:
+        id:
+          type: string
+          pattern: '^[A-Za-z0-9._-]{1,64}$'
+          description: Unique within the request.
+        shifts:
+          type: array
+          maxItems: 200
+          description: |
+            Required wakefulness, inside the horizon, non-overlapping. Required (and not empty)
+            with the objective shift_alertness.
+          items: {$ref: '#/components/schemas/Interval'}
+        habitual_light: {$ref: '#/components/schemas/HabitualLight'}
+        tau_hours: {type: number, minimum: 23, maximum: 26, default: 24.2}
+        light_limits:
+          type: array
+          maxItems: 500
+          items: {$ref: '#/components/schemas/LightLimit'}
+    PlanRequest:
+      type: object
+      required: [horizon, workers]
+      additionalProperties: false
+      description: |
+        The plan window is [horizon.start - preparation_days days, horizon.end], at most 60 days
+        long; light and sleep are planned over the whole window, the objective counts only the
+        horizon. Every date-time must be a whole second; the wall clock runs in the horizon
+        start's offset.
+      properties:
+        objective:
+          type: string
+          enum: [shift_alertness, cumulative_alertness]
+          default: shift_alertness
+        horizon: {$ref: '#/components/schemas/Interval'}
+        light:
+          type: object
+          additionalProperties: false
+          description: The tunable light, one value in [0, max_lux] per cell of step_minutes.
+          properties:
+            max_lux: {type: number, minimum: 0, maximum: 100000, default: 150}
+            step_minutes:
+              type: number
+              minimum: 1
+              maximum: 1440
+              default: 15
+              description: A whole number of seconds.
+        naps:
+          type: boolean
+          default: true
+          description: May a nap precede a shift besides the main sleep?
+        preparation_days: {type: integer, minimum: 0, maximum: 30, default: 0}
+        method:
+          type: string
+          enum: [default, gradient_descent]
+          default: default
+        step_minutes: {type: number, exclusiveMinimum: 0, maximum: 1440, default: 10}
+        workers:
+          type: array
+          minItems: 1
+          maxItems: 50
+          items: {$ref: '#/components/schemas/PlanWorker'}
+    SwitchCause:
+      type: string
+      enum: [scheduled, comfort_limit, shift_end, shift_start, window_start, window_end]
+    PlannedEpisode:
+      type: object
+      required: [start, end, kind, onset_cause, wake_cause, onset_drive_mV, wake_drive_mV]
+      properties:
+        start: {$ref: '#/components/schemas/DateTime'}
+        end: {$ref: '#/components/schemas/DateTime'}
+        kind: {type: string, enum: [main, nap]}
+        onset_cause: {$ref: '#/components/schemas/SwitchCause'}
+        wake_cause: {$ref: '#/components/schemas/SwitchCause'}
+        onset_drive_mV: {$ref: '#/components/schemas/NumberOrNull'}
+        wake_drive_mV: {$ref: '#/components/schemas/NumberOrNull'}
+    PlanSummary:
+      type: object
+      description: Over the horizon (the objective window). A value that is not a number is null.
+      required: [objective, cumulative_alertness, shift_alertness, shift_hours, sleep_hours, sleep_episodes]
+      properties:
+        objective: {$ref: '#/components/schemas/NumberOrNull'}
+        cumulative_alertness: {$ref: '#/components/schemas/NumberOrNull'}
+        shift_alertness: {$ref: '#/components/schemas/NumberOrNull'}
+        shift_hours: {$ref: '#/components/schemas/NumberOrNull'}
+        mean_alertness_on_shift: {$ref: '#/components/schemas/NumberOrNull'}
+        min_alertness_on_shift: {$ref: '#/components/schemas/NumberOrNull'}
+        hours_below_zero_on_shift: {$ref: '#/components/schemas/NumberOrNull'}
+        nwti_hours: {$ref: '#/components/schemas/NumberOrNull'}
+        sleep_hours: {$ref: '#/components/schemas/NumberOrNull'}
+        nap_hours: {$ref: '#/components/schemas/NumberOrNull'}
+        sleep_episodes: {type: integer}
+        naps: {type: integer}
+        phase_shift_hours: {$ref: '#/components/schemas/NumberOrNull'}
+    PlanBaseline:
+      type: object
+      required: [summary, sleep_episodes]
+      properties:
+        summary: {$ref: '#/components/schemas/PlanSummary'}
+        sleep_episodes:
+          type: array
+          items: {$ref: '#/components/schemas/PlannedEpisode'}
+    WorkerPlan:
+      type: object
+      required: [id, light, sleep_episodes, trace, summary, baselines, improvement, optimizer, entrainment]
+      properties:
+        id: {type: string}
+        light:
+          type: array
+          description: Contiguous segments covering the plan window (equal neighbours merged).
+          items: {$ref: '#/components/schemas/LightSegment'}
+        sleep_episodes:
+          type: array
+          items: {$ref: '#/components/schemas/PlannedEpisode'}
+        trace:
+          description: |
+            Exactly the trace `vigil simulate` returns for the plan's light and sleep over the
+            plan window, with the window and the sampling step.
+          allOf:
+            - $ref: '#/components/schemas/Trace'
+            - type: object
+              required: [start, end, step_minutes]
+              properties:
+                start: {$ref: '#/components/schemas/DateTime'}
+                end: {$ref: '#/components/schemas/DateTime'}
+                step_minutes: {type: number}
+        summary: {$ref: '#/components/schemas/PlanSummary'}
+        baselines:
+          type: object
+          required: [spontaneous, periodic_guess, cns]
+          properties:
+            spontaneous: {$ref: '#/components/schemas/PlanBaseline'}
+            periodic_guess: {$ref: '#/components/schemas/PlanBaseline'}
+            cns: {$ref: '#/components/schemas/PlanBaseline'}
+        improvement:
+          type: object
+          description: The plan's objective minus each baseline's.
+          properties:
+            vs_spontaneous: {$ref: '#/components/schemas/NumberOrNull'}
+            vs_periodic_guess: {$ref: '#/components/schemas/NumberOrNull'}
+            vs_cns: {$ref: '#/components/schemas/NumberOrNull'}
+        optimizer:
+          type: object
+          required: [method, iterations, evaluations, starts, converged, termination, seconds]
+          properties:
+            method: {type: string, enum: [default, gradient_descent]}
+            iterations: {type: integer}
+            evaluations: {type: integer}
+            starts: {type: integer}
+            converged: {type: boolean}
+            termination: {type: string, enum: [converged, iteration_limit, cancelled]}
+            seconds: {type: number}
+            structure: {type: string, description: Which start gave the best plan.}
+        entrainment:
+          type: object
+          properties:
+            days: {type: integer}
+            residual: {type: number}
+            converged: {type: boolean}
+        warnings:
+          type: array
+          items: {type: string}
+    PlanResult:
+      type: object
+      required: [workers, window, request]
+      properties:
+        workers:
+          type: array
+          items: {$ref: '#/components/schemas/WorkerPlan'}
+        window: {$ref: '#/components/schemas/Interval'}
+        request:
+          type: object
+          description: The request's settings, defaults filled in.
+          properties:
+            objective: {type: string, enum: [shift_alertness, cumulative_alertness]}
+            horizon: {$ref: '#/components/schemas/Interval'}
+            preparation_days: {type: integer}
+            naps: {type: boolean}
+            method: {type: string, enum: [default, gradient_descent]}
+            light:
+              type: object
+              properties:
+                max_lux: {type: number}
+                step_minutes: {type: number}
+            step_minutes: {type: number}
+    DateTimeOrNull:
+      oneOf:
+        - $ref: '#/components/schemas/DateTime'
+        - type: 'null'
+    PlanCreated:
+      type: object
+      required: [id, status, created_at]
+      properties:
+        id: {type: string, pattern: '^[0-9a-f]{32}$'}
+        status: {$ref: '#/components/schemas/PlanState'}
+        created_at: {$ref: '#/components/schemas/DateTime'}
+    PlanStatus:
+      type: object
+      required: [id, status, progress, created_at, started_at, finished_at]
+      description: Times are UTC. `error` (a Problem) is present when the plan failed.
+      properties:
+        id: {type: string, pattern: '^[0-9a-f]{32}$'}
+        status: {$ref: '#/components/schemas/PlanState'}
+        progress:
+          type: object
+          required: [workers_done, workers_total, workers]
+          properties:
+            workers_done: {type: integer, minimum: 0}
+            workers_total: {type: integer, minimum: 0}
+            workers:
+              type: array
+              items:
+                type: object
+                required: [id, iteration, objective]
+                properties:
+                  id: {type: string}
+                  iteration: {type: integer, minimum: 0, description: Optimiser iterations so far.}
+                  objective:
+                    $ref: '#/components/schemas/NumberOrNull'
+                    description: The best objective so far; null before the first iteration.
+        created_at: {$ref: '#/components/schemas/DateTime'}
+        started_at: {$ref: '#/components/schemas/DateTimeOrNull'}
+        finished_at: {$ref: '#/components/schemas/DateTimeOrNull'}
+        error: {$ref: '#/components/schemas/Problem'}
+    PlanList:
+      type: object
+      required: [items, next_cursor]
+      properties:
+        items:
+          type: array
+          items: {$ref: '#/components/schemas/PlanStatus'}
+        next_cursor:
+          type: [string, 'null']
+          description: Pass as `cursor` for the next page; null on the last page.
+    Health:
+      type: object
+      required: [status]
+      properties:
+        status: {type: string, enum: [ok, ready]}
+  parameters:
+    PlanId:
+      name: id
+      in: path
+      required: true
+      description: The plan's id (from POST /v1/plans).
+      schema: {type: string, examples: [3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60]}
+    XRequestId:
+      name: X-Request-Id
+      in: header
+      required: false
+      description: The client's id for the request; echoed in the response and logged.
+      schema: {type: string, maxLength: 128}
+  headers:
+    XRequestId:
+      description: The request's id (the client's X-Request-Id, sanitised, or a generated one).
+      schema: {type: string}
+    RetryAfter:
+      description: Seconds to wait before retrying.
+      schema: {type: integer, minimum: 1}
+  responses:
+    BadRequest:
+      description: The request is not valid HTTP/1.1 (the connection is closed after this answer).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    MalformedJson:
+      description: The body is not JSON.
+      headers:
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          examples:
+            truncated:
+              value:
+                type: https://vigil.dev/problems/malformed-json
+                title: Malformed JSON
+                status: 400
+                detail: 'syntax error while parsing object - unexpected end of input; expected string literal at byte 1'
+                errors:
+                  - {pointer: '', detail: 'syntax error while parsing object - unexpected end of input; expected string literal at byte 1'}
+    InvalidRequest:
+      description: The JSON is well formed but a field is missing, mistyped or out of range (each named by a JSON Pointer).
+      headers:
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          examples:
+            shiftEnd:
+              value:
+                type: https://vigil.dev/problems/invalid-request
+                title: Invalid request
+                status: 422
+                detail: '/workers/0/shifts/1/end: must be after /workers/0/shifts/1/start'
+                errors:
+                  - {pointer: /workers/0/shifts/1/end, detail: must be after /workers/0/shifts/1/start}
+    InvalidParameter:
+      description: A query parameter is malformed or out of range (named by `parameter`).
+      headers:
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          examples:
+            limit:
+              value:
+                type: https://vigil.dev/problems/invalid-parameter
+                title: Invalid query parameter
+                status: 400
+                detail: 'limit: must be a whole number from 1 to 1000, not "0"'
+                errors:
+                  - {pointer: '', parameter: limit, detail: 'must be a whole number from 1 to 1000, not "0"'}
+    PlanNotFound:
+      description: No plan has this id.
+      headers:
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    PayloadTooLarge:
+      description: The request body exceeds the server's body limit.
+      headers:
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    UnsupportedMediaType:
+      description: The request body is not application/json.
+      headers:
+        Accept-Post:
+          description: The media type the server takes.
+          schema: {type: string, const: application/json}
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    QueueFull:
+      description: The plan queue is full (or the server is busy or shutting down); retry later.
+      headers:
+        Retry-After: {$ref: '#/components/headers/RetryAfter'}
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    ServerBusy:
+      description: Too many requests are being processed; retry later.
+      headers:
+        Retry-After: {$ref: '#/components/headers/RetryAfter'}
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    InternalError:
+      description: An unexpected error; the log line with the response's X-Request-Id tells more.
+      headers:
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <stdexcept>
 
 namespace vigil::api {
@@ -34,7 +35,7 @@ bool has_char(std::string_view s, std::size_t pos, char c) { return pos < s.size
 
 }  // namespace
 
-IsoTime parse_iso_time(std::string_view s) {
+LocalDateTime parse_local_date_time(std::string_view s, bool offset_optional) {
   // Fixed positions: YYYY-MM-DDTHH:MM
   const int year = read_digits(s, 0, 4);
   const int month = read_digits(s, 5, 2);
@@ -69,10 +70,11 @@ IsoTime parse_iso_time(std::string_view s) {
     }
   }
 
-  int offset_minutes = 0;
+  std::optional<int> offset_minutes;
   if (pos >= s.size()) {
-    fail(s, "missing UTC offset; end the date-time with 'Z' or an offset such as +01:00");
+    if (!offset_optional) fail(s, "missing UTC offset; end the date-time with 'Z' or an offset such as +01:00");
   } else if (s[pos] == 'Z') {
+    offset_minutes = 0;
     ++pos;
   } else if (s[pos] == '+' || s[pos] == '-') {
     const int oh = read_digits(s, pos + 1, 2);
@@ -80,7 +82,7 @@ IsoTime parse_iso_time(std::string_view s) {
     if (oh < 0 || om < 0 || !has_char(s, pos + 3, ':')) fail(s, "the UTC offset must be written +HH:MM or -HH:MM");
     if (om > 59) fail(s, "the UTC offset's minutes must be 00-59");
     offset_minutes = (s[pos] == '-' ? -1 : 1) * (oh * 60 + om);
-    if (std::abs(offset_minutes) > kMaxOffsetMinutes) fail(s, "the UTC offset must be within +-18:00");
+    if (std::abs(*offset_minutes) > kMaxOffsetMinutes) fail(s, "the UTC offset must be within +-18:00");
     pos += 6;
   } else {
     fail(s, "unexpected character '" + std::string(1, s[pos]) + "' where the UTC offset should be");
@@ -89,7 +91,12 @@ IsoTime parse_iso_time(std::string_view s) {
 
   const auto days = std::chrono::sys_days{ymd}.time_since_epoch().count();
   const double local_seconds = static_cast<double>(days) * 86400.0 + hour * 3600.0 + minute * 60.0 + seconds;
-  return {local_seconds - offset_minutes * 60.0, offset_minutes};
+  return {local_seconds, offset_minutes};
+}
+
+IsoTime parse_iso_time(std::string_view s) {
+  const LocalDateTime t = parse_local_date_time(s, false);
+  return {t.local_seconds - *t.offset_minutes * 60.0, *t.offset_minutes};
 }
 
 std::string format_iso_time(double unix_seconds, int offset_minutes) {

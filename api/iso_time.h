@@ -3,6 +3,7 @@
 // parser refuses it instead of guessing the server's time zone.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -16,6 +17,16 @@ struct IsoTime {
 // Parses "YYYY-MM-DDTHH:MM[:SS[.fraction]]" followed by "Z" or "+HH:MM"/"-HH:MM" (|offset| <=
 // 18:00). Throws std::invalid_argument with a message meant for the API user.
 IsoTime parse_iso_time(std::string_view text);
+
+// A date-time as written: its local reading and, when written, its offset.
+struct LocalDateTime {
+  double local_seconds = 0.0;         // seconds since 1970-01-01T00:00 of the written (local) clock
+  std::optional<int> offset_minutes;  // nullopt: written without an offset
+};
+
+// parse_iso_time's syntax, with the offset optional when `offset_optional` (a request naming a
+// time zone resolves such times, see wall_clock.h). Throws std::invalid_argument.
+LocalDateTime parse_local_date_time(std::string_view text, bool offset_optional);
 
 // Formats `unix_seconds`, rounded to the nearest second, as local time in the given offset:
 // "2026-03-02T08:00:00+01:00". Seconds are always printed and UTC is written "+00:00", never "Z",

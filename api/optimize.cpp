@@ -36,7 +36,7 @@ EvaluatedSchedule evaluated(const PlanProblem& problem, PlanSchedule schedule, d
   return {std::move(schedule), metrics};
 }
 
-WorkerPlan plan_worker(const PlanRequest& request, int index, const OptimizeHooks* hooks) {
+WorkerPlan compute_worker_plan(const PlanRequest& request, int index, const WorkerHooks* hooks) {
   const PlanWorker& worker = request.workers[index];
   const PlanProblem& problem = worker.problem;
   const double output_step = request.output_step_hours();
@@ -47,15 +47,23 @@ WorkerPlan plan_worker(const PlanRequest& request, int index, const OptimizeHook
   options.output_step_hours = output_step;
   if (hooks) {
     options.cancel = hooks->cancel;
-    if (hooks->progress) options.progress = [hooks, index](const PlanProgress& p) { hooks->progress(index, p); };
+    options.progress = hooks->progress;
+    options.skip_final_pass_when_cancelled = hooks->abandon_on_cancel;
   }
 
+  const auto abandon_if_cancelled = [hooks] {
+    if (hooks && hooks->abandon_on_cancel && hooks->cancel && hooks->cancel->load()) throw PlanCancelled();
+  };
+  abandon_if_cancelled();
   WorkerPlan out;
   out.outcome = optimize_plan(problem, options);
+  abandon_if_cancelled();
   out.plan = evaluated(problem, on_whole_seconds(out.outcome.schedule), output_step);
   out.spontaneous = evaluated(problem, spontaneous_schedule(problem, kModelStepHours), output_step);
+  abandon_if_cancelled();
   out.periodic_guess = evaluated(problem, periodic_guess_schedule(problem, kModelStepHours), output_step);
   out.cns = evaluated(problem, cns_schedule(problem, kModelStepHours), output_step);
+  abandon_if_cancelled();
 
   // The trace is whatever `vigil simulate` answers for the plan, by the same code path.
   try {
@@ -68,11 +76,33 @@ WorkerPlan plan_worker(const PlanRequest& request, int index, const OptimizeHook
 
 }  // namespace
 
+PreparedPlan prepare_optimization(const nlohmann::json& request) { return PreparedPlan{parse_plan_request(request)}; }
+
+nlohmann::json plan_worker(const PreparedPlan& plan, int worker, const WorkerHooks* hooks) {
+  if (worker < 0 || worker >= plan.worker_count()) throw std::out_of_range("plan_worker: no worker " + std::to_string(worker));
+  const PlanRequest& request = plan.request;
+  return render_worker_plan(request, request.workers[worker], compute_worker_plan(request, worker, hooks));
+}
+
+nlohmann::json assemble_plan(const PreparedPlan& plan, std::vector<nlohmann::json> workers) {
+  if (static_cast<int>(workers.size()) != plan.worker_count())
+    throw std::invalid_argument("assemble_plan: " + std::to_string(workers.size()) + " worker plans for " +
+                                std::to_string(plan.worker_count()) + " workers");
+  return render_plan_response(plan.request, nlohmann::json(std::move(workers)));
+}
+
 nlohmann::json run_optimization(const nlohmann::json& request_json, const OptimizeHooks* hooks) {
-  const PlanRequest request = parse_plan_request(request_json);
-  std::vector<WorkerPlan> plans;
-  for (int i = 0; i < static_cast<int>(request.workers.size()); ++i) plans.push_back(plan_worker(request, i, hooks));
-  return render_plan_response(request, plans);
+  const PreparedPlan plan = prepare_optimization(request_json);
+  std::vector<nlohmann::json> workers;
+  for (int i = 0; i < plan.worker_count(); ++i) {
+    WorkerHooks worker_hooks;
+    if (hooks) {
+      worker_hooks.cancel = hooks->cancel;
+      if (hooks->progress) worker_hooks.progress = [hooks, i](const PlanProgress& p) { hooks->progress(i, p); };
+    }
+    workers.push_back(plan_worker(plan, i, &worker_hooks));
+  }
+  return assemble_plan(plan, std::move(workers));
 }
 
 }  // namespace vigil::api

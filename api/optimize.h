@@ -1,13 +1,22 @@
 // The optimize operation end to end: JSON plan request -> validated PlanProblems -> core optimiser
 // and baselines -> the plan's trace through the simulate operation -> JSON plan response. Shared by
-// the CLI and, later, the HTTP server (which needs the progress and cancel hooks).
+// the CLI and the HTTP service's plan jobs (which need the progress and cancel hooks).
+//
+// The operation comes in three steps so that a service can plan the workers of one roster in
+// parallel: prepare_optimization (validation, once), plan_worker (one per worker, independent of
+// each other and safe to run concurrently on the same PreparedPlan), assemble_plan (once, when all
+// workers are done). run_optimization is their sequential composition.
 #pragma once
 
 #include <atomic>
 #include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "api/plan_request.h"
 #include "core/plan_optimizer.h"
 
 namespace vigil::api {
@@ -21,6 +30,42 @@ struct OptimizeHooks {
   // optimizer.termination and in its warnings. May be null.
   const std::atomic<bool>* cancel = nullptr;
 };
+
+// The hooks of one worker's run (plan_worker).
+struct WorkerHooks {
+  // Called after every optimiser iteration of this worker with the best objective so far, on the
+  // thread running plan_worker. May be empty.
+  std::function<void(const PlanProgress& progress)> progress;
+  // Polled between iterations; once true the run stops with its best plan so far (already true at
+  // the start: the first plan at once), saying "cancelled" in optimizer.termination and warnings.
+  const std::atomic<bool>* cancel = nullptr;
+  // When true, a cancelled run does not finish its plan: plan_worker throws PlanCancelled as soon as
+  // it sees the cancel flag (before the optimiser, or right after it), skipping the baselines and
+  // the trace. For a service that discards cancelled work.
+  bool abandon_on_cancel = false;
+};
+
+// plan_worker gave up a cancelled run (WorkerHooks::abandon_on_cancel).
+struct PlanCancelled : std::runtime_error {
+  PlanCancelled() : std::runtime_error("the plan was cancelled") {}
+};
+
+// A validated plan request, ready to be planned worker by worker. Immutable once prepared.
+struct PreparedPlan {
+  PlanRequest request;
+  int worker_count() const { return static_cast<int>(request.workers.size()); }
+  const std::string& worker_id(int worker) const { return request.workers.at(worker).id; }
+};
+
+// Validates `request` (throws InvalidRequest naming every offending field).
+PreparedPlan prepare_optimization(const nlohmann::json& request);
+
+// Plans worker `worker` (0-based index into the request's workers) and returns its object of the
+// response's "workers" array. Throws SolverFailure when the numerical solver gives up.
+nlohmann::json plan_worker(const PreparedPlan& plan, int worker, const WorkerHooks* hooks = nullptr);
+
+// The plan response from every worker's plan_worker object, in request order.
+nlohmann::json assemble_plan(const PreparedPlan& plan, std::vector<nlohmann::json> workers);
 
 // Runs one plan request (see plan_request.h and plan_response.h); the workers are planned one after
 // the other. Throws InvalidRequest for a request breaking the contract and SolverFailure when the

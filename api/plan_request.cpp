@@ -52,7 +52,8 @@ struct Window {
   TimeBounds window;
 };
 
-std::optional<Window> read_window(Reader& r, Problems& problems, const json& root, PlanRequest& out) {
+std::optional<Window> read_window(Reader& r, Problems& problems, const json& root,
+                                  const std::optional<WallClock>& zone, PlanRequest& out) {
   std::optional<int> days = 0;
   if (const json* v = r.member(root, "", "preparation_days", false))
     days = r.integer_in(*v, "/preparation_days", 0, kMaxPreparationDays);
@@ -87,7 +88,8 @@ std::optional<Window> read_window(Reader& r, Problems& problems, const json& roo
   out.horizon_start_unix = start->unix_seconds;
   out.horizon_end_unix = end->unix_seconds;
   out.window_start_unix = start->unix_seconds - out.preparation_days * kSecondsPerDay;
-  out.offset_minutes = start->offset_minutes;
+  out.clock = zone ? *zone : WallClock::fixed(start->offset_minutes);
+  out.offset_minutes = out.clock.offset_minutes_at(out.window_start_unix);
   return Window{{out.horizon_start_unix, out.horizon_end_unix, "the horizon", "shifts must lie inside /horizon"},
                 {out.window_start_unix, out.horizon_end_unix, "the plan window",
                  "light limits must lie inside [horizon.start - preparation_days, horizon.end]"}};
@@ -193,6 +195,17 @@ void read_worker(Reader& r, Problems& problems, const json& item, const std::str
 
   const std::optional<TimeBounds> horizon = window ? std::optional(window->horizon) : std::nullopt;
   const std::optional<TimeBounds> plan_window = window ? std::optional(window->window) : std::nullopt;
+  // Too long a list is refused before its items are read (they could be many thousands).
+  const auto too_many = [&](std::string_view key, std::size_t limit, std::string_view what) {
+    const auto it = item.find(std::string(key));
+    if (it == item.end() || !it->is_array() || it->size() <= limit) return false;
+    problems.add(pointer_append(pointer, key), "holds " + std::to_string(it->size()) + " " + std::string(what) +
+                                                   "; at most " + std::to_string(limit) + " are allowed per worker");
+    return true;
+  };
+  const bool too_many_shifts = too_many("shifts", kMaxShiftsPerWorker, "shifts");
+  const bool too_many_limits = too_many("light_limits", kMaxLightLimitsPerWorker, "light limits");
+  if (too_many_shifts || too_many_limits) return;
   std::vector<TimedItem> shifts;
   const bool has_shifts = r.each_object(item, pointer, "shifts", [&](const json& shift, const std::string& ptr) {
     r.reject_unknown_members(shift, ptr, {"start", "end"});
@@ -233,8 +246,8 @@ void read_worker(Reader& r, Problems& problems, const json& item, const std::str
   PlanProblem& p = worker.problem;
   p.duration_hours = request.window_hours();
   p.objective_start = request.preparation_days * 24.0;
-  const double local_hours = (request.window_start_unix + request.offset_minutes * 60.0) / 3600.0;
-  p.clock_hour_at_start = local_hours - 24.0 * std::floor(local_hours / 24.0);
+  p.clock_hour_at_start = request.clock.clock_hour_at(request.window_start_unix);
+  p.clock_changes = clock_changes_between(request.clock, request.window_start_unix, request.horizon_end_unix);
   p.shifts = to_hours(shifts, request.window_start_unix);
   p.objective = request.objective;
   p.naps = request.naps;
@@ -245,7 +258,7 @@ void read_worker(Reader& r, Problems& problems, const json& item, const std::str
     core_limits.push_back({a, b, l.min_lux, l.max_lux});
   }
   p.light = build_light_cells(p.duration_hours, request.light_step_minutes / 60.0, request.max_lux, core_limits,
-                              p.habitual_light, p.clock_hour_at_start);
+                              p.habitual_light, p.clock_hour_at_start, p.clock_changes);
   request.workers.push_back(std::move(worker));
 }
 
@@ -279,9 +292,11 @@ PlanRequest parse_plan_request(const json& root) {
   r.require_whole_seconds(true);
   PlanRequest out;
   r.reject_unknown_members(root, "", {"objective", "horizon", "light", "naps", "preparation_days", "method",
-                                      "step_minutes", "workers"});
+                                      "step_minutes", "workers", "timezone"});
+  const std::optional<WallClock> zone = read_time_zone(r, problems, root);
+  if (zone) r.set_time_zone(&*zone);
   const bool objective_ok = read_objective_and_method(r, problems, root, out);
-  const std::optional<Window> window = read_window(r, problems, root, out);
+  const std::optional<Window> window = read_window(r, problems, root, zone, out);
   if (const json* v = r.member(root, "", "naps", false))
     if (const auto b = r.boolean(*v, "/naps")) out.naps = *b;
   bool max_lux_ok = true;

@@ -10,13 +10,16 @@
 //   "preparation_days": 0,                           whole days, 0..30, planned before the horizon
 //   "method": "default" | "gradient_descent",        default "default"
 //   "step_minutes": 10,                              trace sampling, as in simulate
+//   "timezone": "Europe/Berlin",                     optional IANA time zone (see below)
 //   "workers": [{                                    1..kMaxWorkers, planned one after the other
 //     "id": "nurse-1",                               required, unique, 1..64 of [A-Za-z0-9._-]
-//     "shifts": [{"start", "end"}],                  required wakefulness, inside the horizon
+//     "shifts": [{"start", "end"}],                  required wakefulness, inside the horizon;
+//                                                    at most kMaxShiftsPerWorker
 //     "habitual_light": {"on", "off", "lux"},        as in simulate: entrains the start state and
 //                                                    is the baselines' light
 //     "tau_hours": 24.2,                             in [23, 26]
-//     "light_limits": [{"start", "end", "min_lux", "max_lux"}]   bounds on the tunable light
+//     "light_limits": [{"start", "end", "min_lux", "max_lux"}]   bounds on the tunable light;
+//                                                    at most kMaxLightLimitsPerWorker
 //   }]
 // }
 //
@@ -26,7 +29,10 @@
 // the same time the light must satisfy all of them, so they must not contradict each other.
 // min_lux defaults to 0 and max_lux to light.max_lux; a limit with min_lux == max_lux fixes the light.
 // Every date-time must be a whole second (the plan is written to the second), and so must
-// light.step_minutes. The wall clock runs in the horizon start's offset throughout.
+// light.step_minutes. Without a timezone the wall clock runs in the horizon start's offset
+// throughout. With one, date-times may omit their offset (resolved in the zone, wall_clock.h), the
+// habitual light follows the zone's wall clock across daylight-saving switches in the window, and
+// the response writes every time in the zone's offset at that instant.
 #pragma once
 
 #include <optional>
@@ -43,6 +49,10 @@
 namespace vigil::api {
 
 inline constexpr int kMaxWorkers = 50;
+// A roster of 60 days with split shifts stays well below these; they bound the work one request
+// can ask for (HTTP 422 beyond them).
+inline constexpr std::size_t kMaxShiftsPerWorker = 200;
+inline constexpr std::size_t kMaxLightLimitsPerWorker = 500;
 inline constexpr int kMaxPreparationDays = 30;
 inline constexpr std::size_t kMaxWorkerIdLength = 64;
 inline constexpr double kDefaultMaxLux = 150.0;
@@ -74,7 +84,9 @@ struct PlanRequest {
   double horizon_start_unix = 0.0;  // [s since the Unix epoch]
   double horizon_end_unix = 0.0;
   double window_start_unix = 0.0;   // horizon_start_unix - preparation_days days
-  int offset_minutes = 0;           // the horizon start's UTC offset; responses are written in it
+  int offset_minutes = 0;           // the UTC offset in force at the plan window's start
+  WallClock clock;                  // the zone, or the horizon start's fixed offset: responses are
+                                    // written in it
   std::vector<PlanWorker> workers;  // in request order
 
   double output_step_hours() const { return output_step_minutes / 60.0; }

@@ -8,6 +8,7 @@
 
 #include "api/iso_time.h"
 #include "api/model_name.h"
+#include "api/simulate.h"
 #include "api/simulation_response.h"
 
 namespace vigil::api {
@@ -17,7 +18,7 @@ namespace {
 using nlohmann::json;
 
 std::string iso(const PlanRequest& request, double hours_since_window_start) {
-  return format_iso_time(request.window_start_unix + hours_since_window_start * 3600.0, request.offset_minutes);
+  return request.clock.format(request.window_start_unix + hours_since_window_start * 3600.0);
 }
 
 // "HH:MM" of a clock time in hours (parse_clock_time's inverse; 24:00 stays 24:00).
@@ -26,6 +27,12 @@ std::string clock_text(double hours) {
   char buf[16];
   std::snprintf(buf, sizeof buf, "%02d:%02d", minutes / 60, minutes % 60);
   return buf;
+}
+
+json render_intervals(const PlanRequest& request, const std::vector<Interval>& intervals) {
+  json out = json::array();
+  for (const Interval& s : intervals) out.push_back({{"start", iso(request, s.start)}, {"end", iso(request, s.end)}});
+  return out;
 }
 
 std::string_view kind_name(EpisodeKind kind) { return kind == EpisodeKind::kNap ? "nap" : "main"; }
@@ -72,6 +79,17 @@ json render_baseline(const PlanRequest& request, const EvaluatedSchedule& b) {
           {"sleep_episodes", render_plan_episodes(request, b.schedule.episodes)}};
 }
 
+// The trace `vigil simulate` gives for a baseline's light and sleep (written to the second), cut to
+// what a comparison needs: its alertness, sleep and the predicted VAS / SSS.
+json baseline_trace(const PlanRequest& request, const PlanWorker& worker, const PlanSchedule& schedule) {
+  const json sim = run_simulation(plan_simulation_request(request, worker, schedule));
+  const json& full = sim.at("trace");
+  json trace = {{"start", sim.at("start")}, {"end", sim.at("end")}, {"step_minutes", sim.at("step_minutes")}};
+  for (const char* key : {"alertness", "asleep", "vas", "sss"})
+    if (full.contains(key)) trace[key] = full.at(key);
+  return trace;
+}
+
 json render_optimizer(const PlanRequest& request, const PlanOutcome& o) {
   return {{"method", method_to_name(request.method)},
           {"iterations", o.iterations},
@@ -83,7 +101,38 @@ json render_optimizer(const PlanRequest& request, const PlanOutcome& o) {
           {"structure", o.structure}};
 }
 
-json render_worker(const PlanRequest& request, const PlanWorker& worker, const WorkerPlan& plan) {
+// Mean of a predicted scale (trace "vas" or "sss") over the trace samples inside shifts and inside
+// the horizon (the objective window); null without such samples.
+json mean_on_shift(const PlanWorker& worker, const json& trace, const char* key, double step_hours) {
+  const auto it = trace.find(key);
+  if (it == trace.end() || !it->is_array()) return nullptr;
+  const PlanProblem& p = worker.problem;
+  double sum = 0.0;
+  int n = 0;
+  std::size_t s = 0;
+  for (std::size_t i = 0; i < it->size(); ++i) {
+    const double t = static_cast<double>(i) * step_hours;
+    while (s < p.shifts.size() && p.shifts[s].end <= t + 1e-9) ++s;
+    if (s == p.shifts.size()) break;
+    if (t < p.objective_start - 1e-9 || t < p.shifts[s].start - 1e-9 || !(*it)[i].is_number()) continue;
+    sum += (*it)[i].get<double>();
+    ++n;
+  }
+  return n ? rounded_output(sum / n) : json(nullptr);
+}
+
+void add_predicted_scales(json& summary, const PlanWorker& worker, const json& trace, double step_hours) {
+  summary["mean_vas_on_shift"] = mean_on_shift(worker, trace, "vas", step_hours);
+  summary["mean_sss_on_shift"] = mean_on_shift(worker, trace, "sss", step_hours);
+}
+
+constexpr const char* kPlanPredictionsNote =
+    "vas and sss (in the traces) and mean_vas_on_shift / mean_sss_on_shift (in the summaries) are model "
+    "predictions from the paper's fitted linear maps of alertness, clamped to each scale";
+
+}  // namespace
+
+json render_worker_plan(const PlanRequest& request, const PlanWorker& worker, const WorkerPlan& plan) {
   const json& sim = plan.simulation;
   json trace = sim.at("trace");
   trace["start"] = sim.at("start");
@@ -115,17 +164,22 @@ json render_worker(const PlanRequest& request, const PlanWorker& worker, const W
                {{"spontaneous", render_baseline(request, plan.spontaneous)},
                 {"periodic_guess", render_baseline(request, plan.periodic_guess)},
                 {"cns", render_baseline(request, plan.cns)}}},
+              {"shifts", render_intervals(request, worker.problem.shifts)},
               {"improvement",
                {{"vs_spontaneous", rounded_output(objective - plan.spontaneous.metrics.objective)},
                 {"vs_periodic_guess", rounded_output(objective - plan.periodic_guess.metrics.objective)},
                 {"vs_cns", rounded_output(objective - plan.cns.metrics.objective)}}},
               {"optimizer", render_optimizer(request, plan.outcome)},
               {"entrainment", sim.at("entrainment")}};
+  const double step_hours = request.output_step_hours();
+  add_predicted_scales(out["summary"], worker, trace, step_hours);
+  json& baseline = out["baselines"]["spontaneous"];
+  baseline["trace"] = baseline_trace(request, worker, plan.spontaneous.schedule);
+  add_predicted_scales(baseline["summary"], worker, baseline["trace"], step_hours);
+  out["predictions_note"] = kPlanPredictionsNote;
   if (!warnings.empty()) out["warnings"] = warnings;
   return out;
 }
-
-}  // namespace
 
 json render_plan_light(const PlanRequest& request, const PlanWorker& worker, const PlanSchedule& schedule) {
   const std::vector<LightCell>& cells = worker.problem.light;
@@ -157,13 +211,12 @@ json render_plan_episodes(const PlanRequest& request, const std::vector<PlannedE
 
 json plan_simulation_request(const PlanRequest& request, const PlanWorker& worker, const PlanSchedule& schedule) {
   const PlanProblem& p = worker.problem;
-  json shifts = json::array();
-  for (const Interval& s : p.shifts) shifts.push_back({{"start", iso(request, s.start)}, {"end", iso(request, s.end)}});
+  const json shifts = render_intervals(request, p.shifts);
   // The plan's own episodes: simulate ignores their extra members (kind, causes, drives).
   json sleep = render_plan_episodes(request, schedule.episodes);
-  return {{"model", model_to_name(ModelKind::kHybridPr)},
+  json out = {{"model", model_to_name(ModelKind::kHybridPr)},
           {"start", iso(request, 0.0)},
-          {"end", format_iso_time(request.horizon_end_unix, request.offset_minutes)},
+          {"end", request.clock.format(request.horizon_end_unix)},
           {"habitual_light",
            {{"on", clock_text(p.habitual_light.on_hour)},
             {"off", clock_text(p.habitual_light.off_hour)},
@@ -173,14 +226,20 @@ json plan_simulation_request(const PlanRequest& request, const PlanWorker& worke
           {"light", render_plan_light(request, worker, schedule)},
           {"sleep", sleep},
           {"step_minutes", request.output_step_minutes}};
+  if (request.clock.has_zone()) out["timezone"] = request.clock.zone_name();
+  return out;
 }
 
 json render_plan_response(const PlanRequest& request, const std::vector<WorkerPlan>& plans) {
   json workers = json::array();
   for (std::size_t i = 0; i < plans.size() && i < request.workers.size(); ++i)
-    workers.push_back(render_worker(request, request.workers[i], plans[i]));
-  const auto absolute = [&](double unix_seconds) { return format_iso_time(unix_seconds, request.offset_minutes); };
-  return {{"workers", workers},
+    workers.push_back(render_worker_plan(request, request.workers[i], plans[i]));
+  return render_plan_response(request, std::move(workers));
+}
+
+json render_plan_response(const PlanRequest& request, json workers) {
+  const auto absolute = [&](double unix_seconds) { return request.clock.format(unix_seconds); };
+  json out = {{"workers", std::move(workers)},
           {"window", {{"start", absolute(request.window_start_unix)}, {"end", absolute(request.horizon_end_unix)}}},
           {"request",
            {{"objective", objective_to_name(request.objective)},
@@ -190,6 +249,8 @@ json render_plan_response(const PlanRequest& request, const std::vector<WorkerPl
             {"method", method_to_name(request.method)},
             {"light", {{"max_lux", request.max_lux}, {"step_minutes", request.light_step_minutes}}},
             {"step_minutes", request.output_step_minutes}}}};
+  if (request.clock.has_zone()) out["request"]["timezone"] = request.clock.zone_name();
+  return out;
 }
 
 }  // namespace vigil::api

@@ -1,5 +1,6 @@
 // The plan response of `vigil optimize`: the optimised schedules written back in the request's terms
-// (ISO-8601 times in the horizon start's offset, wire names).
+// (ISO-8601 times in the request's clock: the horizon start's offset, or with a timezone the zone's
+// offset at each instant; wire names).
 //
 // {
 //   "workers": [{
@@ -16,16 +17,25 @@
 //     "summary": {"objective", "cumulative_alertness", "shift_alertness", "shift_hours",
 //                 "mean_alertness_on_shift", "min_alertness_on_shift", "hours_below_zero_on_shift",
 //                 "nwti_hours", "sleep_hours", "nap_hours", "sleep_episodes", "naps",
-//                 "phase_shift_hours"},        over the objective window (the horizon); NaN -> null
+//                 "phase_shift_hours", "mean_vas_on_shift", "mean_sss_on_shift"},
+//                over the objective window (the horizon); NaN -> null. The two means are of the
+//                trace's vas / sss samples inside shifts (model predictions, like vas and sss)
+//     "shifts": [{"start", "end"}],              the worker's shifts, as planned around
 //     "baselines": {"spontaneous" | "periodic_guess" | "cns": {"summary", "sleep_episodes"}},
+//        the spontaneous baseline also has "trace": {"start", "end", "step_minutes", "alertness",
+//        "asleep", "vas", "sss"}, what `vigil simulate` gives for its light and sleep (episodes
+//        written to the second), for plotting it beside the plan; its summary also has
+//        mean_vas_on_shift and mean_sss_on_shift
 //     "improvement": {"vs_spontaneous", "vs_periodic_guess", "vs_cns"},   objective differences
 //     "optimizer": {"method", "iterations", "evaluations", "starts", "converged", "termination",
 //                   "seconds", "structure"},
 //     "entrainment": {"days", "residual", "converged"},
+//     "predictions_note": "...",                 vas / sss are model predictions
 //     "warnings": [...]                          only when there is something to warn about
 //   }],
 //   "window": {"start", "end"},                  the plan window (preparation days included)
-//   "request": {"objective", "horizon", "preparation_days", "naps", "method", "light", "step_minutes"}
+//   "request": {"objective", "horizon", "preparation_days", "naps", "method", "light", "step_minutes",
+//               "timezone" (when the request named one)}
 // }
 //
 // Every time in a plan is a whole second, so the light and sleep_episodes, fed back into
@@ -64,7 +74,12 @@ nlohmann::json render_plan_episodes(const PlanRequest& request, const std::vecto
 nlohmann::json plan_simulation_request(const PlanRequest& request, const PlanWorker& worker,
                                        const PlanSchedule& schedule);
 
+// One worker's object of the response's "workers" array.
+nlohmann::json render_worker_plan(const PlanRequest& request, const PlanWorker& worker, const WorkerPlan& plan);
+
 // The response for `request`; plans[i] belongs to request.workers[i].
 nlohmann::json render_plan_response(const PlanRequest& request, const std::vector<WorkerPlan>& plans);
+// The same from the workers' rendered objects (render_worker_plan), in request order.
+nlohmann::json render_plan_response(const PlanRequest& request, nlohmann::json workers);
 
 }  // namespace vigil::api

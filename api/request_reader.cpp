@@ -88,16 +88,33 @@ std::optional<bool> Reader::boolean(const json& v, const std::string& pointer) {
 }
 
 std::optional<IsoTime> Reader::time(const json& v, const std::string& pointer) {
-  if (!expect(v.is_string(), v, pointer, "a string (an ISO-8601 date-time with offset)")) return std::nullopt;
+  if (!expect(v.is_string(), v, pointer,
+              zone_ ? "a string (an ISO-8601 date-time)" : "a string (an ISO-8601 date-time with offset)"))
+    return std::nullopt;
   try {
-    const IsoTime t = parse_iso_time(v.get_ref<const std::string&>());
+    const std::string& text = v.get_ref<const std::string&>();
+    IsoTime t;
+    if (zone_) {
+      const LocalDateTime local = parse_local_date_time(text, true);
+      if (local.offset_minutes)
+        t = {local.local_seconds - *local.offset_minutes * 60.0, *local.offset_minutes};
+      else {
+        const double unix_seconds = zone_->from_local(local.local_seconds, text);
+        t = {unix_seconds, zone_->offset_minutes_at(unix_seconds)};
+      }
+    } else {
+      t = parse_iso_time(text);
+    }
     if (whole_seconds_ && t.unix_seconds != std::floor(t.unix_seconds)) {
       problems_.add(pointer, "must be a whole second (plans are written to the second)");
       return std::nullopt;
     }
     return t;
   } catch (const std::invalid_argument& e) {
-    problems_.add(pointer, e.what());
+    std::string detail = e.what();
+    if (!zone_ && detail.find("missing UTC offset") != std::string::npos)
+      detail += "; or name the request's \"timezone\" to write local times without offsets";
+    problems_.add(pointer, detail);
     return std::nullopt;
   }
 }
@@ -174,6 +191,25 @@ void Reader::habitual_light(const json& parent, const std::string& parent_pointe
   // DailyLight treats on == off (mod 24) as never on; "00:00" to "24:00" would silently mean dark.
   if (std::fmod(light.on_hour, 24.0) == std::fmod(light.off_hour, 24.0))
     problems_.add(pointer_append(pointer, "off"), "must differ from on (as a time of day); for darkness set lux to 0");
+}
+
+std::optional<WallClock> read_time_zone(Reader& r, Problems& problems, const json& root) {
+  const json* v = r.member(root, "", "timezone", false);
+  if (!v || !r.expect(v->is_string(), *v, "/timezone", "a string (an IANA time zone such as Europe/Berlin)"))
+    return std::nullopt;
+  try {
+    return WallClock::zone(v->get_ref<const std::string&>());
+  } catch (const std::invalid_argument& e) {
+    problems.add("/timezone", e.what());
+    return std::nullopt;
+  }
+}
+
+std::vector<ClockChange> clock_changes_between(const WallClock& clock, double start_unix, double end_unix) {
+  std::vector<ClockChange> out;
+  for (const WallClock::Change& c : clock.changes(start_unix, end_unix))
+    out.push_back({(c.unix_seconds - start_unix) / 3600.0, (c.offset_after - c.offset_before) / 60.0});
+  return out;
 }
 
 std::vector<Interval> to_hours(const std::vector<TimedItem>& items, double start_unix) {

@@ -14,6 +14,7 @@
 
 #include "api/iso_time.h"
 #include "api/problem.h"
+#include "api/wall_clock.h"
 #include "core/scenario.h"
 
 namespace vigil::api {
@@ -47,6 +48,10 @@ class Reader {
   // Date-times with a fractional second are refused (a plan is written to the second, so its
   // times must be whole seconds to be read back unchanged).
   void require_whole_seconds(bool on) { whole_seconds_ = on; }
+
+  // With a time zone, date-times may omit their offset; the zone resolves them (wall_clock.h).
+  // `clock` must outlive the reads; nullptr (the default): every date-time needs its offset.
+  void set_time_zone(const WallClock* clock) { zone_ = clock; }
 
   void reject_unknown_members(const nlohmann::json& object, const std::string& pointer,
                               std::initializer_list<std::string_view> allowed);
@@ -105,7 +110,15 @@ class Reader {
  private:
   Problems& problems_;
   bool whole_seconds_ = false;
+  const WallClock* zone_ = nullptr;
 };
+
+// The optional member "timezone" of a request: an IANA name, e.g. "Europe/Berlin". Returns the
+// zone, or nullopt when absent or invalid (recorded).
+std::optional<WallClock> read_time_zone(Reader& r, Problems& problems, const nlohmann::json& root);
+
+// Every wall-clock jump of `clock` in (start, end] as hours since `start_unix`.
+std::vector<ClockChange> clock_changes_between(const WallClock& clock, double start_unix, double end_unix);
 
 // Intervals in hours since `start_unix`, in the order given.
 std::vector<Interval> to_hours(const std::vector<TimedItem>& items, double start_unix);

@@ -18,7 +18,7 @@ using nlohmann::json;
 using Horizon = TimeBounds;
 
 std::optional<Horizon> read_horizon(Reader& r, Problems& problems, const json& root,
-                                    SimulationRequest& out) {
+                                    const std::optional<WallClock>& zone, SimulationRequest& out) {
   const auto start = r.time_member(root, "", "start", true);
   const auto end = r.time_member(root, "", "end", true);
   if (!start || !end) return std::nullopt;
@@ -33,10 +33,11 @@ std::optional<Horizon> read_horizon(Reader& r, Problems& problems, const json& r
     return std::nullopt;
   }
   out.start_unix = start->unix_seconds;
-  out.offset_minutes = start->offset_minutes;
+  out.clock = zone ? *zone : WallClock::fixed(start->offset_minutes);
+  out.offset_minutes = out.clock.offset_minutes_at(start->unix_seconds);
   out.scenario.duration_hours = seconds / 3600.0;
-  const double local_hours = (start->unix_seconds + start->offset_minutes * 60.0) / 3600.0;
-  out.scenario.clock_hour_at_start = local_hours - 24.0 * std::floor(local_hours / 24.0);
+  out.scenario.clock_hour_at_start = out.clock.clock_hour_at(start->unix_seconds);
+  out.scenario.clock_changes = clock_changes_between(out.clock, start->unix_seconds, end->unix_seconds);
   return Horizon{start->unix_seconds, end->unix_seconds};
 }
 
@@ -103,7 +104,9 @@ SimulationRequest parse_simulation_request(const json& root) {
   Reader r(problems);
   SimulationRequest out;
   r.reject_unknown_members(root, "", {"model", "start", "end", "habitual_light", "light", "shifts", "sleep",
-                                      "tau_hours", "observations", "step_minutes"});
+                                      "tau_hours", "observations", "step_minutes", "timezone"});
+  const std::optional<WallClock> zone = read_time_zone(r, problems, root);
+  if (zone) r.set_time_zone(&*zone);
 
   if (const json* m = r.member(root, "", "model", false);
       m && r.expect(m->is_string(), *m, "/model", "a string")) {
@@ -112,7 +115,7 @@ SimulationRequest parse_simulation_request(const json& root) {
     else problems.add("/model", "unknown model \"" + name + "\"; expected one of " + std::string(kModelNames));
   }
 
-  const std::optional<Horizon> horizon = read_horizon(r, problems, root, out);
+  const std::optional<Horizon> horizon = read_horizon(r, problems, root, zone, out);
   read_step(r, problems, root, horizon.has_value(), out);
   if (const json* tau = r.member(root, "", "tau_hours", false))
     if (const auto t = r.number_in(*tau, "/tau_hours", kMinTauHours, kMaxTauHours, " h")) out.scenario.tau_hours = *t;

@@ -11,11 +11,15 @@
 //                                         extra members (e.g. "kind") are ignored
 //   "tau_hours": 24.2,                                               in [23, 26]
 //   "observations": [{"time", "value", "sd"}],                      sd defaults to 1
-//   "step_minutes": 10                                               output sample spacing
+//   "step_minutes": 10,                                              output sample spacing
+//   "timezone": "Europe/Berlin"                                      optional IANA time zone
 // }
 //
-// The wall clock of the habitual light runs in the start's offset for the whole horizon (no
-// daylight-saving changes). Intervals are half-open [start, end); touching intervals do not
+// Without a timezone the wall clock of the habitual light runs in the start's offset for the whole
+// horizon, and every date-time must carry its offset. With one, date-times may omit the offset
+// (resolved in the zone; wall_clock.h), the habitual light follows the zone's wall clock through
+// daylight-saving switches (the start state is entrained to the clock as it reads at the start),
+// and the response writes every time in the zone's offset at that instant. Intervals are half-open [start, end); touching intervals do not
 // overlap. null is never accepted in place of a value.
 #pragma once
 
@@ -23,6 +27,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/wall_clock.h"
 #include "core/calibration.h"
 #include "core/scenario.h"
 
@@ -39,7 +44,8 @@ struct SimulationRequest {
   ModelKind model = ModelKind::kHybridPr;
   Scenario scenario;
   double start_unix = 0.0;   // the horizon's start [s since the Unix epoch]
-  int offset_minutes = 0;    // the start's UTC offset; responses are written in it
+  int offset_minutes = 0;    // the UTC offset in force at the start
+  WallClock clock;           // the zone, or the start's fixed offset: responses are written in it
   double output_step_hours = kDefaultStepMinutes / 60.0;
   // In request order, so that observations[i] is "/observations/i" in error pointers.
   std::vector<Observation> observations;

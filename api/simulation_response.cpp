@@ -79,7 +79,7 @@ json render_summary(const Summary& s) {
 json render_simulation_response(const SimulationRequest& request, const SimulationResult& result,
                                 const std::optional<Calibration>& calibration) {
   const auto iso = [&](double hours) {
-    return format_iso_time(request.start_unix + hours * 3600.0, request.offset_minutes);
+    return request.clock.format(request.start_unix + hours * 3600.0);
   };
   json episodes = json::array();
   for (const SleepEpisode& e : result.sleep_episodes) episodes.push_back({{"start", iso(e.start)}, {"end", iso(e.end)}});
@@ -96,6 +96,7 @@ json render_simulation_response(const SimulationRequest& request, const Simulati
                 {"residual", exact(result.entrainment.residual)},
                 {"converged", result.entrainment.converged}}},
               {"predictions_note", kPredictionsNote}};
+  if (request.clock.has_zone()) out["timezone"] = request.clock.zone_name();
   if (!result.entrainment.converged) {
     // Outside the model's range of entrainment (e.g. tau far from 24 h under dim habitual light)
     // no periodic solution exists; the start state is where the daily iteration stopped.

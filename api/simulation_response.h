@@ -1,5 +1,6 @@
 // The simulation response: a SimulationResult written back in the request's terms (ISO-8601 times
-// in the start's offset, model wire names).
+// in the request's clock: the start's offset, or with a timezone the zone's offset at each instant;
+// model wire names).
 //
 // {
 //   "model", "start", "end", "step_minutes",
@@ -12,7 +13,8 @@
 //               "rhs_evaluations"},                            mean/min null without shifts
 //   "entrainment": {"days", "residual", "converged"},
 //   "calibration": {"theta1", "theta2", "nmse", "n"},          only with observations
-//   "predictions_note": "..."
+//   "predictions_note": "...",                                 vas and sss are model predictions
+//   "timezone": "Europe/Berlin"                                only when the request named one
 // }
 #pragma once
 

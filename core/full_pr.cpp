@@ -456,7 +456,14 @@ SimulationResult Runner::run(const FullPrState& initial, FullPrState* final_stat
 
   // --- breakpoints: light switches and overrides, shifts, sleep opportunities ---
   std::vector<double> bp = {0.0, T};
-  add_daily_breakpoints(sc_.habitual_light, sc_.clock_hour_at_start, T, bp);
+  if (sc_.clock_changes.empty()) {
+    add_daily_breakpoints(sc_.habitual_light, sc_.clock_hour_at_start, T, bp);
+  } else {
+    for (double hour : {sc_.habitual_light.on_hour, sc_.habitual_light.off_hour}) {
+      const std::vector<double> times = wall_clock_times(hour, sc_.clock_hour_at_start, sc_.clock_changes, T);
+      bp.insert(bp.end(), times.begin(), times.end());
+    }
+  }
   for (const LightSegment& s : sc_.light) bp.insert(bp.end(), {s.start, s.end});
   for (const Interval& s : sc_.shifts) bp.insert(bp.end(), {s.start, s.end});
   if (sc_.sleep)

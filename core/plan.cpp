@@ -9,10 +9,12 @@ namespace vigil {
 
 std::vector<LightCell> build_light_cells(double duration, double step, double max_lux,
                                          const std::vector<LightLimit>& limits,
-                                         const DailyLight& habitual, double clock_hour_at_start) {
+                                         const DailyLight& habitual, double clock_hour_at_start,
+                                         const std::vector<ClockChange>& clock_changes) {
   Scenario s;
   s.duration_hours = duration;
   s.clock_hour_at_start = clock_hour_at_start;
+  s.clock_changes = clock_changes;
   s.habitual_light = habitual;
   std::vector<double> bounds = light_change_times(s);
   const int n = static_cast<int>(std::ceil(duration / step - 1e-9));

@@ -63,7 +63,9 @@ struct PlanProblem {
   double duration_hours = 0.0;       // plan window length, preparation included [h]
   double objective_start = 0.0;      // start of the objective window [h] (preparation days * 24)
   double clock_hour_at_start = 0.0;  // wall-clock time of t = 0, in [0, 24) [h]
-  DailyLight habitual_light;         // entrains the start state; the baselines' light
+  std::vector<ClockChange> clock_changes;  // jumps of the wall clock in the window (DST), sorted
+  DailyLight habitual_light;         // entrains the start state; the baselines' light (on the
+                                     // wall clock, so it moves with clock_changes)
   std::vector<Interval> shifts;      // required wakefulness; sorted, disjoint, inside the window
   std::vector<LightCell> light;      // contiguous cover of [0, duration_hours], sorted
   double tau_hours = 24.2;           // intrinsic circadian period [h]
@@ -76,7 +78,8 @@ struct PlanProblem {
 // cell's bounds are [0, max_lux] intersected with every limit covering it.
 std::vector<LightCell> build_light_cells(double duration_hours, double step_hours, double max_lux,
                                          const std::vector<LightLimit>& limits,
-                                         const DailyLight& habitual, double clock_hour_at_start);
+                                         const DailyLight& habitual, double clock_hour_at_start,
+                                         const std::vector<ClockChange>& clock_changes = {});
 
 // A light and sleep schedule for a PlanProblem: one lux value per light cell and the sleep
 // episodes in time order. Episodes produced by the optimiser or a baseline are the *effective*

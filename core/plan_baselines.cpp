@@ -47,10 +47,11 @@ void annotate_drives(const PlanProblem& p, PlanSchedule& schedule, double step) 
   }
 }
 
-Scenario habitual_scenario(const PlanProblem& p, double duration) {
+Scenario habitual_scenario(const PlanProblem& p, double duration, bool with_clock_changes) {
   Scenario s;
   s.duration_hours = duration;
   s.clock_hour_at_start = p.clock_hour_at_start;
+  if (with_clock_changes) s.clock_changes = p.clock_changes;
   s.habitual_light = p.habitual_light;
   s.tau_hours = p.tau_hours;
   return s;
@@ -59,7 +60,7 @@ Scenario habitual_scenario(const PlanProblem& p, double duration) {
 std::vector<double> habitual_lux(const PlanProblem& p) {
   std::vector<double> lux;
   for (const LightCell& c : p.light) {
-    const double clock = std::fmod(p.clock_hour_at_start + 0.5 * (c.start + c.end), 24.0);
+    const double clock = wall_clock_hour(p.clock_hour_at_start, p.clock_changes, 0.5 * (c.start + c.end));
     lux.push_back(std::clamp(p.habitual_light.lux_at_clock(clock), c.min_lux, c.max_lux));
   }
   return lux;
@@ -81,7 +82,8 @@ std::vector<IntendedEpisode> intended_from_intervals(const PlanProblem& p,
 namespace {
 // End of the periodic solution's last sleep before t = 0 (its episodes repeat daily).
 double previous_wake_before_window_uncached(const PlanProblem& p) {
-  const Scenario ref = habitual_scenario(p, 48.0);
+  // The periodic solution before the window: the clock as it reads at the window's start.
+  const Scenario ref = habitual_scenario(p, 48.0, false);
   const SimulationResult r = simulate(ModelKind::kHybridPr, ref);
   for (const SleepEpisode& e : r.sleep_episodes) {
     // Skip the sleep in progress at t = 0 (an episode of the window) and the clipped last one.

@@ -138,7 +138,7 @@ PlanSchedule cns_schedule(const PlanProblem& p, double step) {
     const bool in_shift = shift < p.shifts.size() && p.shifts[shift].start <= mid;
     const double a = alpha.empty()
                          ? m.alpha(p.habitual_light.lux_at_clock(
-                               std::fmod(p.clock_hour_at_start + mid, 24.0)))
+                               wall_clock_hour(p.clock_hour_at_start, p.clock_changes, mid)))
                          : alpha[cell];
     // Discrete updates at the knot: woken by a shift; asleep at once after one if H >= H+; a
     // switch falling exactly on a knot (or due at the window's start).

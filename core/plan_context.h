@@ -44,7 +44,9 @@ struct PlanContext {
 
 // The worker under the habitual light alone for `duration` hours from the window's start: no
 // shifts, no light overrides, spontaneous sleep (the paper's periodic solution, continued).
-Scenario habitual_scenario(const PlanProblem& problem, double duration);
+// With `with_clock_changes` the habitual light follows the window's wall-clock jumps; without, the
+// clock keeps the reading it has at the window's start (the periodic solution before the window).
+Scenario habitual_scenario(const PlanProblem& problem, double duration, bool with_clock_changes = true);
 
 // Habitual light per cell (the baselines' light and the optimiser's first light guess).
 std::vector<double> habitual_lux(const PlanProblem& problem);

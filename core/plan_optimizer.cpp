@@ -358,6 +358,13 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
     }
     for (const Candidate& c : finalists) final_inputs.push_back(c.input);
   }
+  if (search.cancelled && o.skip_final_pass_when_cancelled) {
+    out.termination = PlanTermination::kCancelled;
+    out.iterations = search.iterations;
+    out.evaluations = problem.evaluations;
+    out.seconds = std::chrono::duration<double>(Clock::now() - search.started).count();
+    return out;
+  }
   out.termination = search.cancelled ? PlanTermination::kCancelled
                     : (search.hit_limit || !all_converged) ? PlanTermination::kIterationLimit
                                                            : PlanTermination::kConverged;

@@ -51,6 +51,9 @@ struct PlanOptimizerOptions {
   // Polled between iterations; when it becomes true the run stops and returns the best plan so
   // far with termination kCancelled. May be null.
   const std::atomic<bool>* cancel = nullptr;
+  // When true, a cancelled run returns as soon as it stops, skipping the final pass: its schedule
+  // and metrics are then empty. For callers that discard cancelled work (the plan service).
+  bool skip_final_pass_when_cancelled = false;
 };
 
 enum class PlanTermination {

@@ -35,6 +35,24 @@ struct DailyLight {
   double lux_at_clock(double clock_hour) const { return is_on(clock_hour) ? lux : 0.0; }
 };
 
+// A jump of the local wall clock, e.g. a daylight-saving switch: from `t` on [h since the start of
+// the horizon] the clock reads `shift_hours` more (+1 when clocks go forward, -1 when they go back).
+// The habitual light follows the wall clock, so its on/off times move by the jump in real time.
+struct ClockChange {
+  double t = 0.0;
+  double shift_hours = 0.0;
+};
+
+// The wall-clock hour [0, 24) at t, for a clock reading `clock_hour_at_start` at t = 0 and jumping
+// at `changes` (sorted by t).
+double wall_clock_hour(double clock_hour_at_start, const std::vector<ClockChange>& changes, double t);
+
+// Every t in [0, duration] at which such a clock reads `clock_hour`, in ascending order, plus
+// the times of the changes themselves (a jump can skip or repeat a reading, so a daily pattern on
+// the clock may switch there).
+std::vector<double> wall_clock_times(double clock_hour, double clock_hour_at_start,
+                                     const std::vector<ClockChange>& changes, double duration);
+
 enum class ModelKind { kHybridPr, kFullPr, kThreeProcess };
 
 struct Scenario {
@@ -47,6 +65,9 @@ struct Scenario {
   // sleep spontaneously; an empty vector: the subject never sleeps.
   std::optional<std::vector<Interval>> sleep;
   double tau_hours = 24.2;           // intrinsic circadian period [h]
+  // Jumps of the wall clock inside the horizon (sorted by t; none for a fixed UTC offset). The
+  // start state is entrained to the clock as it reads at t = 0.
+  std::vector<ClockChange> clock_changes;
 
   // Illuminance at time t [lux]: an override if one covers t, else the habitual light.
   double lux_at(double t) const;

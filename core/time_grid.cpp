@@ -14,6 +14,11 @@ std::vector<double> light_change_times(const Scenario& s) {
   std::vector<double> out;
   const double T = s.duration_hours;
   for (double clock : {s.habitual_light.on_hour, s.habitual_light.off_hour}) {
+    if (!s.clock_changes.empty()) {
+      const std::vector<double> times = wall_clock_times(clock, s.clock_hour_at_start, s.clock_changes, T);
+      out.insert(out.end(), times.begin(), times.end());
+      continue;
+    }
     // First t >= 0 with clock_hour(t) == clock, then every 24 h.
     double t0 = std::fmod(clock - s.clock_hour_at_start, 24.0);
     if (t0 < 0) t0 += 24.0;

@@ -93,8 +93,8 @@ class TunableScheduleRun::Walker {
       const double t = r_.knots_[k], t1 = r_.knots_[k + 1];
       const int cell = r_.knot_cell_[k];
       alpha_ = cell >= 0 ? r_.alpha_per_drive_ * std::max(0.0, in_.drive[cell])
-                         : m_.alpha(r_.problem_.habitual_light.lux_at_clock(
-                               std::fmod(r_.problem_.clock_hour_at_start + 0.5 * (t + t1), 24.0)));
+                         : m_.alpha(r_.problem_.habitual_light.lux_at_clock(wall_clock_hour(
+                               r_.problem_.clock_hour_at_start, r_.problem_.clock_changes, 0.5 * (t + t1))));
       cell_ = cell;
       weight_ = (t >= r_.problem_.objective_start - kSameTime &&
                  (r_.problem_.objective == PlanObjective::kCumulativeAlertness || r_.knot_shift_[k]))

@@ -1,6 +1,8 @@
 // The `vigil` command line: one subcommand per operation of the API, reading JSON and writing JSON,
-// so that scripts get exactly what the HTTP server will later answer.
+// so that scripts get exactly what the HTTP server answers, and `vigil serve`, the HTTP server.
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -9,13 +11,21 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <system_error>
+#include <thread>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
 
 #include "api/optimize.h"
+#include "api/plot_svg.h"
 #include "api/problem.h"
 #include "api/simulate.h"
+#include "server/http_server.h"
+#include "server/plan_service.h"
 #include "server/reproduce.h"
 
 namespace {
@@ -30,6 +40,29 @@ constexpr int kExitSolverFailure = 3;
 struct UnreadableInput : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+// An output file (vigil optimize --svg) could not be written: exit status 1, plain text.
+struct UnwritableOutput : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// `vigil optimize --svg DIR`: DIR/<worker>.svg for every worker of `plan` (file names from
+// plot_file_stem; DIR is created if missing).
+void write_plan_svgs(const nlohmann::json& plan, const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw UnwritableOutput("cannot create " + dir + ": " + ec.message());
+  std::vector<std::string> ids;
+  for (const nlohmann::json& w : plan.at("workers")) ids.push_back(w.at("id").get<std::string>());
+  const std::vector<std::string> stems = vigil::api::plot_file_stems(ids);
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const std::filesystem::path file = std::filesystem::path(dir) / (stems[i] + ".svg");
+    std::ofstream out(file, std::ios::binary | std::ios::trunc);
+    out << vigil::api::render_plan_svg(plan, ids[i]);
+    out.close();
+    if (!out) throw UnwritableOutput("cannot write " + file.string() + ": " + std::strerror(errno));
+  }
+}
 
 std::string read_input(const std::string& path) {
   if (path == "-") return std::string(std::istreambuf_iterator<char>(std::cin), {});
@@ -56,10 +89,64 @@ int run_operation(const std::string& path, bool pretty, Operation operation) {
   } catch (const UnreadableInput& e) {
     std::cerr << "vigil: " << e.what() << "\n";
     return kExitInvalidInput;
+  } catch (const UnwritableOutput& e) {
+    std::cerr << "vigil: " << e.what() << "\n";
+    return 1;
   } catch (const vigil::api::ProblemError& problem) {
     std::cerr << dump(problem.to_json(), pretty) << "\n";
     return problem.status() >= 500 ? kExitSolverFailure : kExitInvalidInput;
   }
+}
+
+struct ServeOptions {
+  vigil::server::HttpServerOptions http;
+  int workers = 0;  // 0: the number of cores
+  std::size_t queue_limit = 64;
+  double request_timeout_seconds = 30.0;
+  double heartbeat_seconds = 15.0;
+  std::string log_level = "info";
+};
+
+int hardware_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+// `vigil serve`: logs go to standard error, one line per request; the first line after start-up
+// says "listening on http://HOST:PORT" with the port actually bound.
+int run_serve(ServeOptions options) {
+  auto logger = spdlog::stderr_logger_mt("vigil");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e%z %l %v");
+  spdlog::set_level(spdlog::level::from_str(options.log_level));
+  spdlog::flush_on(spdlog::level::trace);
+
+  const int workers = options.workers > 0 ? options.workers : hardware_threads();
+  vigil::server::PlanServiceOptions plan_options;
+  plan_options.threads = workers;
+  plan_options.queue_limit = options.queue_limit;
+  vigil::server::HttpServerOptions http = options.http;
+  if (http.request_threads <= 0) http.request_threads = hardware_threads();
+  http.request_timeout = std::chrono::milliseconds(static_cast<long long>(options.request_timeout_seconds * 1000.0));
+  http.sse_heartbeat = std::chrono::milliseconds(static_cast<long long>(options.heartbeat_seconds * 1000.0));
+
+  vigil::server::PlanService plans(plan_options);
+  std::unique_ptr<vigil::server::HttpServer> server;
+  try {
+    server = std::make_unique<vigil::server::HttpServer>(http, plans);
+  } catch (const std::system_error& e) {
+    spdlog::critical("{}", e.what());
+    return 1;
+  }
+  spdlog::info("vigil {} listening on {} (workers={} queue_limit={} io_threads={} request_threads={} "
+               "body_limit={} request_timeout_s={})",
+               kVersion, server->url(), workers, plan_options.queue_limit, http.io_threads, http.request_threads,
+               http.body_limit, options.request_timeout_seconds);
+  server->run();
+  spdlog::info("HTTP server stopped; stopping the plan service (grace 10 s)");
+  const auto t0 = std::chrono::steady_clock::now();
+  plans.stop(std::chrono::seconds(10));
+  spdlog::info("plan service stopped in {:.0f} ms; exiting",
+               std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  server.reset();
+  return 0;
 }
 
 }  // namespace
@@ -101,9 +188,55 @@ int main(int argc, char** argv) {
       "Exit status: 0 success, 2 invalid request or unreadable file, 3 solver failure.");
   optimize->add_option("FILE", path, "request file, or - for standard input")->capture_default_str();
   optimize->add_flag("--pretty", pretty, "indent the JSON output");
+  std::string svg_dir;
+  optimize->add_option("--svg", svg_dir,
+                       "also write one SVG figure per worker, DIR/<worker>.svg (DIR is created if missing)")
+      ->type_name("DIR");
 
   CLI::App* reproduce = app.add_subcommand(
       "reproduce", "Print the seed paper's model figures beside vigil's own, as a table.");
+
+  ServeOptions serve_options;
+  CLI::App* serve = app.add_subcommand("serve", "Serve the API over HTTP/1.1 (see openapi.yaml, also at GET /openapi.yaml).");
+  serve->footer(
+      "Endpoints: POST /v1/simulations, POST /v1/plans, GET /v1/plans, GET|DELETE /v1/plans/{id},\n"
+      "GET /v1/plans/{id}/result, GET /v1/plans/{id}/events (Server-Sent Events), GET /healthz, /readyz,\n"
+      "/metrics (Prometheus), /openapi.yaml. Logs (one line per request) go to standard error; with\n"
+      "--port 0 the line \"listening on http://HOST:PORT\" gives the port chosen. SIGTERM or SIGINT\n"
+      "stops accepting, cancels running plans (within 10 s) and exits 0.");
+  serve->add_option("--host", serve_options.http.host, "IP address to listen on")->capture_default_str();
+  serve->add_option("--port", serve_options.http.port, "TCP port; 0 picks a free one")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535));
+  serve->add_option("--workers", serve_options.workers, "CPU threads that run plans (default: the number of cores)")
+      ->check(CLI::Range(1, 1024));
+  serve->add_option("--queue-limit", serve_options.queue_limit,
+                    "plans waiting for a worker before POST /v1/plans answers 503")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1000000}));
+  serve->add_option("--body-limit", serve_options.http.body_limit,
+                    "largest request body in bytes (suffixes KiB, MiB accepted); larger gets 413")
+      ->capture_default_str()
+      ->transform(CLI::AsSizeValue(false))
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 30));
+  serve->add_option("--io-threads", serve_options.http.io_threads, "threads running the sockets")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
+  serve->add_option("--simulation-threads", serve_options.http.request_threads,
+                    "threads running synchronous simulations and request validation (default: the number of cores)")
+      ->check(CLI::Range(1, 1024));
+  serve->add_option("--request-timeout", serve_options.request_timeout_seconds,
+                    "seconds a client has to send a request (and to read each part of a response); also the "
+                    "keep-alive idle time")
+      ->capture_default_str()
+      ->check(CLI::Range(0.05, 3600.0));
+  serve->add_option("--heartbeat", serve_options.heartbeat_seconds, "seconds between comment lines on event streams")
+      ->capture_default_str()
+      ->check(CLI::Range(0.05, 3600.0));
+  serve->add_option("--log-level", serve_options.log_level, "trace, debug, info, warn, error, critical or off")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  serve_options.http.request_threads = 0;
 
   CLI11_PARSE(app, argc, argv);
 
@@ -111,8 +244,13 @@ int main(int argc, char** argv) {
     if (simulate->parsed())
       return run_operation(path, pretty, [](const nlohmann::json& r) { return vigil::api::run_simulation(r); });
     if (optimize->parsed())
-      return run_operation(path, pretty, [](const nlohmann::json& r) { return vigil::api::run_optimization(r); });
+      return run_operation(path, pretty, [&svg_dir](const nlohmann::json& r) {
+        nlohmann::json plan = vigil::api::run_optimization(r);
+        if (!svg_dir.empty()) write_plan_svgs(plan, svg_dir);
+        return plan;
+      });
     if (reproduce->parsed()) return vigil::run_reproduce(std::cout);
+    if (serve->parsed()) return run_serve(serve_options);
   } catch (const std::exception& e) {
     // A bug, or the machine ran out of memory: say so instead of aborting with a core dump.
     std::cerr << "vigil: internal error: " << e.what() << "\n";

@@ -3,9 +3,22 @@ include(Catch)
 
 file(GLOB VIGIL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(vigil_tests main.cpp ${VIGIL_TEST_SOURCES})
-target_link_libraries(vigil_tests PRIVATE vigil_api Catch2::Catch2)
+target_link_libraries(vigil_tests PRIVATE vigil_server Catch2::Catch2)
 # Tests that run the real binary find it here.
 target_compile_definitions(vigil_tests PRIVATE VIGIL_BINARY="$<TARGET_FILE:vigil>"
                                                VIGIL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(vigil_tests vigil)
 catch_discover_tests(vigil_tests)
+
+# The HTTP service end to end: the real `vigil serve` over loopback, responses validated against
+# openapi.yaml. Debian's python3 carries python3-yaml and python3-jsonschema (scripts/install-deps).
+find_program(VIGIL_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT VIGIL_PYTHON3)
+  find_program(VIGIL_PYTHON3 NAMES python3 REQUIRED)
+endif()
+add_test(NAME http_integration
+         COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/http_integration_test.py --binary $<TARGET_FILE:vigil>)
+set_tests_properties(http_integration PROPERTIES TIMEOUT 300)
+# openapi.yaml passes a real linter (skipped, exit 77, without npx).
+add_test(NAME openapi_lint COMMAND ${CMAKE_SOURCE_DIR}/scripts/lint-openapi)
+set_tests_properties(openapi_lint PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -1,0 +1,270 @@
+#include "api/calendar_ics.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <ctime>
+#include <map>
+#include <stdexcept>
+#include <string_view>
+#include <vector>
+
+#include "api/iso_time.h"
+
+namespace vigil::api {
+
+namespace {
+
+using nlohmann::json;
+
+struct Span {
+  double start = 0.0, end = 0.0;  // [unix s]
+};
+
+struct Event {
+  double start = 0.0, end = 0.0;
+  int order = 0;          // 0 sleep, 1 light, 2 dark: the sort order at equal starts
+  std::string kind;       // UID part: "sleep", "light", "dark"
+  std::string summary;
+  std::string description;
+  bool opaque = false;
+};
+
+[[noreturn]] void not_a_plan(std::string_view why) {
+  throw std::invalid_argument("not a plan document: " + std::string(why));
+}
+
+const json* find(const json& object, std::string_view key) {
+  if (!object.is_object()) return nullptr;
+  const auto it = object.find(key);
+  return it == object.end() || it->is_null() ? nullptr : &*it;
+}
+
+double time_of(const json* v) {
+  if (!v || !v->is_string()) not_a_plan("a time is missing or not a string");
+  return parse_iso_time(v->get_ref<const std::string&>()).unix_seconds;
+}
+
+std::vector<Span> spans_of(const json* list) {
+  std::vector<Span> out;
+  if (!list || !list->is_array()) return out;
+  for (const json& e : *list) out.push_back({time_of(find(e, "start")), time_of(find(e, "end"))});
+  std::sort(out.begin(), out.end(), [](const Span& a, const Span& b) { return a.start < b.start; });
+  return out;
+}
+
+// The parts of [a, b) outside every span of `cut` (sorted by start).
+std::vector<Span> minus(double a, double b, const std::vector<Span>& cut) {
+  std::vector<Span> out;
+  double from = a;
+  for (const Span& c : cut) {
+    if (c.end <= from) continue;
+    if (c.start >= b) break;
+    if (c.start > from) out.push_back({from, c.start});
+    from = std::max(from, c.end);
+    if (from >= b) break;
+  }
+  if (from < b) out.push_back({from, b});
+  return out;
+}
+
+std::string utc_stamp(double unix_seconds) {
+  // format_iso_time's UTC reading, in the basic form RFC 5545 writes: 20260302T070000Z.
+  const std::string iso = format_iso_time(unix_seconds, 0);  // 2026-03-02T07:00:00+00:00
+  std::string out;
+  for (std::size_t i = 0; i < 19; ++i)
+    if (iso[i] != '-' && iso[i] != ':') out += iso[i];
+  return out + "Z";
+}
+
+std::uint64_t fnv1a(std::string_view s) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+std::string hex16(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+std::string lux_text(double lux) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f", lux);
+  return buf;
+}
+
+std::string cause_words(const json* cause) {
+  if (!cause || !cause->is_string()) return "as planned";
+  const std::string& c = cause->get_ref<const std::string&>();
+  if (c == "scheduled") return "as planned";
+  if (c == "comfort_limit") return "at the edge of the comfortable window";
+  if (c == "shift_end") return "at the shift's end";
+  if (c == "shift_start") return "at the shift's start";
+  if (c == "window_start") return "already asleep when the plan starts";
+  if (c == "window_end") return "still asleep when the plan ends";
+  return c;
+}
+
+// Light blocks: maximal stretches where `keep(lux)` holds, outside `cut`; pieces touching within a
+// second are one block. Returns (span, time-weighted mean lux).
+template <typename Keep>
+std::vector<std::pair<Span, double>> light_blocks(const std::vector<std::pair<Span, double>>& light,
+                                                  const std::vector<Span>& cut, Keep keep) {
+  std::vector<std::pair<Span, double>> blocks;  // lux here is the integral until the end
+  for (const auto& [seg, lux] : light) {
+    if (!keep(lux)) continue;
+    for (const Span& piece : minus(seg.start, seg.end, cut)) {
+      if (!blocks.empty() && std::fabs(blocks.back().first.end - piece.start) < 1.0) {
+        blocks.back().first.end = piece.end;
+        blocks.back().second += lux * (piece.end - piece.start);
+      } else {
+        blocks.push_back({piece, lux * (piece.end - piece.start)});
+      }
+    }
+  }
+  std::vector<std::pair<Span, double>> out;
+  for (auto& [span, integral] : blocks) {
+    const double length = span.end - span.start;
+    if (length < kMinLightEventMinutes * 60.0 - 1e-6) continue;
+    out.push_back({span, integral / length});
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string ics_escape_text(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '\\': out += "\\\\"; break;
+      case ';': out += "\\;"; break;
+      case ',': out += "\\,"; break;
+      case '\n': out += "\\n"; break;
+      case '\r': break;
+      default:
+        // Other control characters are not allowed in TEXT (RFC 5545 section 3.3.11).
+        if (static_cast<unsigned char>(c) < 0x20 && c != '\t') out += ' ';
+        else out += c;
+    }
+  }
+  return out;
+}
+
+std::string ics_fold_line(const std::string& line) {
+  std::string out;
+  std::size_t i = 0, limit = 75;  // the first physical line holds 75 octets, later ones 74 + the space
+  while (line.size() - i > limit) {
+    std::size_t cut = i + limit;
+    // Back off to the start of a UTF-8 sequence (continuation bytes are 10xxxxxx).
+    while (cut > i && (static_cast<unsigned char>(line[cut]) & 0xC0) == 0x80) --cut;
+    if (cut == i) cut = i + limit;  // not UTF-8: cut anyway
+    out.append(line, i, cut - i);
+    out += "\r\n ";
+    i = cut;
+    limit = 74;
+  }
+  out.append(line, i, std::string::npos);
+  out += "\r\n";
+  return out;
+}
+
+std::string render_plan_ics(const json& plan, const std::string& worker_id, std::optional<double> dtstamp_unix) {
+  const json* workers = find(plan, "workers");
+  const json* window = find(plan, "window");
+  if (!workers || !workers->is_array() || !window) not_a_plan("it has no workers or window");
+  const json* worker = nullptr;
+  for (const json& w : *workers)
+    if (const json* id = find(w, "id"); id && id->is_string() && id->get_ref<const std::string&>() == worker_id)
+      worker = &w;
+  if (!worker) throw std::out_of_range("the plan has no worker \"" + worker_id + "\"");
+  const double window_start = time_of(find(*window, "start")), window_end = time_of(find(*window, "end"));
+
+  std::vector<Event> events;
+  // Sleep.
+  std::vector<Span> sleep;
+  if (const json* list = find(*worker, "sleep_episodes"); list && list->is_array())
+    for (const json& e : *list) {
+      const Span s{time_of(find(e, "start")), time_of(find(e, "end"))};
+      sleep.push_back(s);
+      const json* kind = find(e, "kind");
+      const bool nap = kind && kind->is_string() && kind->get_ref<const std::string&>() == "nap";
+      events.push_back({s.start, s.end, 0, "sleep", nap ? "Nap" : "Sleep",
+                        std::string(nap ? "Nap" : "Main sleep") + " planned by vigil for " + worker_id +
+                            ". Falls asleep " + cause_words(find(e, "onset_cause")) + ", wakes " +
+                            cause_words(find(e, "wake_cause")) + ".",
+                        true});
+    }
+  std::sort(sleep.begin(), sleep.end(), [](const Span& a, const Span& b) { return a.start < b.start; });
+  const std::vector<Span> shifts = spans_of(find(*worker, "shifts"));
+
+  // Light.
+  std::vector<std::pair<Span, double>> light;
+  double max_lux = 0.0;
+  if (const json* list = find(*worker, "light"); list && list->is_array())
+    for (const json& l : *list) {
+      const json* lux = find(l, "lux");
+      if (!lux || !lux->is_number()) not_a_plan("a light segment has no lux");
+      light.push_back({{time_of(find(l, "start")), time_of(find(l, "end"))}, lux->get<double>()});
+      max_lux = std::max(max_lux, lux->get<double>());
+    }
+  std::sort(light.begin(), light.end(), [](const auto& a, const auto& b) { return a.first.start < b.first.start; });
+  if (const json* request = find(plan, "request"))
+    if (const json* settings = find(*request, "light"))
+      if (const json* m = find(*settings, "max_lux"); m && m->is_number()) max_lux = m->get<double>();
+  const double threshold = kBrightLightFraction * max_lux;
+  if (max_lux > 0)
+    for (const auto& [span, lux] : light_blocks(light, sleep, [&](double l) { return l > 0 && l >= threshold; }))
+      events.push_back({span.start, span.end, 1, "light", "Bright light (" + lux_text(lux) + " lux)",
+                        "Seek bright light now (about " + lux_text(lux) +
+                            " lux at the eye: daylight, a light box or bright room light). Planned by vigil for " +
+                            worker_id + " to move the body clock.",
+                        false});
+  std::vector<Span> busy = sleep;
+  busy.insert(busy.end(), shifts.begin(), shifts.end());
+  std::sort(busy.begin(), busy.end(), [](const Span& a, const Span& b) { return a.start < b.start; });
+  for (const auto& [span, lux] : light_blocks(light, busy, [](double l) { return l <= 0; }))
+    events.push_back({span.start, span.end, 2, "dark", "Avoid light: dim light / blue-blocking glasses",
+                      "Keep the light dim now (or wear blue-blocking glasses outdoors): light at this time would "
+                      "work against the plan. Planned by vigil for " +
+                          worker_id + ".",
+                      false});
+  std::stable_sort(events.begin(), events.end(), [](const Event& a, const Event& b) {
+    return a.start != b.start ? a.start < b.start : a.order < b.order;
+  });
+
+  const std::string key = hex16(fnv1a(utc_stamp(window_start) + "|" + utc_stamp(window_end) + "|" + worker_id));
+  const double now = dtstamp_unix ? *dtstamp_unix : static_cast<double>(std::time(nullptr));
+  std::string out;
+  const auto put = [&](const std::string& line) { out += ics_fold_line(line); };
+  put("BEGIN:VCALENDAR");
+  put("VERSION:2.0");
+  put("PRODID:-//vigil//vigil light and sleep plan//EN");
+  put("CALSCALE:GREGORIAN");
+  put("METHOD:PUBLISH");
+  put("X-WR-CALNAME:" + ics_escape_text("vigil plan: " + worker_id));
+  std::map<std::string, int> counters;
+  for (const Event& e : events) {
+    put("BEGIN:VEVENT");
+    put("UID:" + key + "-" + e.kind + "-" + std::to_string(++counters[e.kind]) + "@vigil");
+    put("DTSTAMP:" + utc_stamp(now));
+    put("DTSTART:" + utc_stamp(e.start));
+    put("DTEND:" + utc_stamp(e.end));
+    put("SUMMARY:" + ics_escape_text(e.summary));
+    put("DESCRIPTION:" + ics_escape_text(e.description));
+    put("CATEGORIES:" + std::string(e.order == 0 ? "Sleep" : "Light"));
+    put(std::string("TRANSP:") + (e.opaque ? "OPAQUE" : "TRANSPARENT"));
+    put("END:VEVENT");
+  }
+  put("END:VCALENDAR");
+  return out;
+}
+
+}  // namespace vigil::api

@@ -1,0 +1,87 @@
+// Rosters as users have them: a text/csv body (RFC 4180) with one row per shift, read into the
+// JSON plan request of plan_request.h. For `POST /v1/plans` with Content-Type text/csv.
+//
+//   worker,start,end
+//   nurse-1,2026-03-02T23:00:00+01:00,2026-03-03T07:00:00+01:00
+//   nurse-1,2026-03-03 23:00,2026-03-04 07:00          (no offset: needs a timezone)
+//   "nurse-2",2026-03-02T07:00:00+01:00,2026-03-02T15:00:00+01:00
+//
+// The syntax: an optional UTF-8 byte-order mark; records end in CRLF, LF or CR; fields are
+// separated by commas; a field may be quoted with '"' (then it may hold commas, quotes written
+// "" and line breaks); spaces and tabs around unquoted fields are dropped; blank lines are ignored.
+// The first non-blank record is the header: it must name the columns worker, start and end
+// (case-insensitive, any order); other columns are allowed and ignored. Every further record is one
+// shift of the named worker. Times are ISO-8601 date-times as in JSON requests, with 'T' or one
+// space between date and time; without a timezone each must carry its offset, with one the offset
+// may be left out (wall_clock.h: a time that does not exist or is ambiguous there is refused).
+// Workers appear in the request in the order of their first row, their shifts in row order.
+//
+// The settings come from query parameters (CsvRosterOptions): objective (default
+// shift_alertness), timezone (IANA name, optional), horizon_start and horizon_end (optional; by
+// default 24 h before the earliest shift start, and the latest shift end). The request written has
+// objective, timezone (when given), horizon and workers [{id, shifts}] and nothing else: the
+// plan request's defaults apply to the rest.
+//
+// Errors. A bad query parameter throws InvalidQueryParameter (HTTP 400, naming the parameter). A bad
+// body throws InvalidRequest (422) whose pointers name places in the CSV text, a scheme of vigil's
+// own shaped like JSON Pointers:
+//   /csv                       the body as a whole (empty, no header, no rows, too many errors)
+//   /csv/header                the header record (a column missing or repeated)
+//   /csv/line/N                the record starting on physical line N (1-based, the header and blank
+//                              lines counted; a quoted field with line breaks spans several lines):
+//                              wrong number of fields, bad quoting, an overlap with another row
+//   /csv/line/N/worker         its worker field; /csv/line/N/start, /csv/line/N/end its times
+// Errors that only the plan request's validation finds (e.g. a shift outside an explicit horizon,
+// too many shifts) are mapped back to the same scheme by CsvRoster::translate.
+#pragma once
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "api/problem.h"
+
+namespace vigil::api {
+
+// The query parameters of a CSV plan request; nullopt: not given. Values as received (decoded).
+struct CsvRosterOptions {
+  std::optional<std::string> objective;      // shift_alertness | cumulative_alertness
+  std::optional<std::string> timezone;       // IANA name, e.g. Europe/Berlin
+  std::optional<std::string> horizon_start;  // ISO-8601 (offset optional with timezone)
+  std::optional<std::string> horizon_end;
+};
+
+// A query parameter is invalid (HTTP 400): `parameter` names it, what() is the detail.
+class InvalidQueryParameter : public std::invalid_argument {
+ public:
+  InvalidQueryParameter(std::string parameter, const std::string& detail)
+      : std::invalid_argument(detail), parameter_(std::move(parameter)) {}
+  const std::string& parameter() const { return parameter_; }
+
+ private:
+  std::string parameter_;
+};
+
+struct CsvRoster {
+  nlohmann::json request;  // a JSON plan request (plan_request.h)
+  // Where the request's parts came from: JSON pointer prefix -> CSV pointer, most specific first.
+  std::vector<std::pair<std::string, std::string>> origins;
+
+  // `error` (from parse_plan_request / prepare_optimization of `request`) with every pointer
+  // rewritten into the CSV scheme above; pointers with no CSV origin (the horizon, when derived
+  // from the rows) become "/csv".
+  InvalidRequest translate(const InvalidRequest& error) const;
+};
+
+// Reads a CSV roster. Throws InvalidQueryParameter or InvalidRequest (every error found, up to
+// kMaxCsvErrors).
+CsvRoster parse_csv_roster(std::string_view text, const CsvRosterOptions& options);
+
+inline constexpr std::size_t kMaxCsvErrors = 100;
+
+}  // namespace vigil::api

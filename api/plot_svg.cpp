@@ -1,0 +1,621 @@
+#include "api/plot_svg.h"
+
+#include <algorithm>
+#include <cctype>
+#include <set>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <stdexcept>
+#include <string_view>
+#include <vector>
+
+#include "api/iso_time.h"
+#include "api/wall_clock.h"
+
+namespace vigil::api {
+
+namespace {
+
+using nlohmann::json;
+
+// ---- Figure model ---------------------------------------------------------------------------
+
+struct Series {
+  std::vector<std::optional<double>> values;  // sample i at start + i * step
+  double start = 0.0;                         // [unix s]
+  double step = 600.0;                        // [s]
+  std::string cls;                            // "plan" or "baseline"
+  std::string label;
+  std::string color;
+  std::string dash;  // stroke-dasharray, "" for solid
+  double width = 1.6;
+};
+
+struct Band {
+  double start = 0.0, end = 0.0;  // [unix s]
+  bool nap = false;
+};
+
+struct LightBand {
+  double start = 0.0, end = 0.0, lux = 0.0;
+};
+
+struct Figure {
+  std::string title;
+  std::string subtitle;
+  std::string period;  // second subtitle line: the time span and its clock
+  double t0 = 0.0, t1 = 0.0;  // the time axis [unix s]
+  WallClock clock;
+  std::vector<Series> series;
+  std::vector<Band> sleep;
+  std::vector<Band> shifts;
+  bool show_shifts = false;  // the shifts are known (even if there are none)
+  std::vector<LightBand> light;
+  double max_lux = 0.0;
+  std::optional<double> horizon_start;  // marker where the objective window starts, if not t0
+  std::vector<std::string> notes;       // extra legend text
+};
+
+// ---- Text helpers ---------------------------------------------------------------------------
+
+std::string escape(std::string_view s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default:
+        // Control characters other than tab, newline and CR are not allowed in XML 1.0 at all.
+        if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n' && c != '\r') out += "?";
+        else out += c;
+    }
+  }
+  return out;
+}
+
+std::string px(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", std::fabs(v) < 0.05 ? 0.0 : v);
+  return buf;
+}
+
+std::string fixed(double v, int digits) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  std::string s = buf;
+  // "-0.00" (a tiny negative rounded away) reads as 0.
+  if (s.starts_with("-") && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
+  return s;
+}
+
+std::string two_digits(long long v) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%02lld", v);
+  return buf;
+}
+
+// "UTC+01:00" / "UTC-04:30" / "UTC".
+std::string offset_label(int minutes) {
+  if (minutes == 0) return "UTC";
+  const int a = std::abs(minutes);
+  return std::string("UTC") + (minutes < 0 ? "-" : "+") + two_digits(a / 60) + ":" + two_digits(a % 60);
+}
+
+struct LocalDate {
+  long long day = 0;  // days since 1970-01-01 (local)
+  int hour = 0, minute = 0;
+};
+
+LocalDate local_of(const WallClock& clock, double unix_seconds) {
+  const long long local = std::llround(unix_seconds) + clock.offset_minutes_at(unix_seconds) * 60LL;
+  long long day = local / 86400, sec = local % 86400;
+  if (sec < 0) {
+    sec += 86400;
+    --day;
+  }
+  return {day, static_cast<int>(sec / 3600), static_cast<int>(sec / 60 % 60)};
+}
+
+std::string day_label(long long day) {
+  static constexpr const char* kWeekdays[] = {"Sun", "Mon", "Tue", "Wed", "Thu", "Fri", "Sat"};
+  static constexpr const char* kMonths[] = {"Jan", "Feb", "Mar", "Apr", "May", "Jun",
+                                            "Jul", "Aug", "Sep", "Oct", "Nov", "Dec"};
+  const std::chrono::sys_days d{std::chrono::days{day}};
+  const std::chrono::year_month_day ymd{d};
+  const std::chrono::weekday wd{d};
+  return std::string(kWeekdays[wd.c_encoding()]) + " " + two_digits(unsigned(ymd.day())) + " " +
+         kMonths[unsigned(ymd.month()) - 1];
+}
+
+std::string local_text(const WallClock& clock, double unix_seconds) {
+  const LocalDate l = local_of(clock, unix_seconds);
+  const std::chrono::year_month_day ymd{std::chrono::sys_days{std::chrono::days{l.day}}};
+  return std::to_string(int(ymd.year())) + "-" + two_digits(unsigned(ymd.month())) + "-" +
+         two_digits(unsigned(ymd.day())) + " " + two_digits(l.hour) + ":" + two_digits(l.minute);
+}
+
+std::string clock_label(const WallClock& clock, double t0, double t1) {
+  if (clock.has_zone()) {
+    const int a = clock.offset_minutes_at(t0), b = clock.offset_minutes_at(t1);
+    return clock.zone_name() + ", " + offset_label(a) + (a != b ? " to " + offset_label(b) : "");
+  }
+  return offset_label(clock.offset_minutes_at(t0));
+}
+
+// ---- Reading the documents ------------------------------------------------------------------
+
+[[noreturn]] void not_a(std::string_view what, std::string_view why) {
+  throw std::invalid_argument("not " + std::string(what) + ": " + std::string(why));
+}
+
+double time_of(const json& v, std::string_view what) {
+  if (!v.is_string()) not_a(what, "a time is not a string");
+  return parse_iso_time(v.get_ref<const std::string&>()).unix_seconds;
+}
+
+// The wall clock of a document: its time zone if it names one, otherwise the offset of `start`.
+WallClock clock_of(const json* timezone, const json& start, std::string_view what) {
+  if (timezone && timezone->is_string()) return WallClock::zone(timezone->get_ref<const std::string&>());
+  if (!start.is_string()) not_a(what, "its start is not a string");
+  return WallClock::fixed(parse_iso_time(start.get_ref<const std::string&>()).offset_minutes);
+}
+
+const json* find(const json& object, std::string_view key) {
+  if (!object.is_object()) return nullptr;
+  const auto it = object.find(key);
+  return it == object.end() || it->is_null() ? nullptr : &*it;
+}
+
+std::vector<std::optional<double>> numbers(const json* list) {
+  std::vector<std::optional<double>> out;
+  if (!list || !list->is_array()) return out;
+  out.reserve(list->size());
+  for (const json& v : *list) out.push_back(v.is_number() ? std::optional(v.get<double>()) : std::nullopt);
+  return out;
+}
+
+// A trace object with start and step_minutes (a plan's trace, or a simulation result itself).
+Series series_of(const json& holder, const json& trace, std::string cls, std::string label, std::string color,
+                 std::string dash, double width, std::string_view what) {
+  Series s;
+  const json* start = find(holder, "start");
+  const json* step = find(holder, "step_minutes");
+  if (!start || !step || !step->is_number()) not_a(what, "the trace has no start or step_minutes");
+  s.start = time_of(*start, what);
+  s.step = step->get<double>() * 60.0;
+  if (!(s.step > 0)) not_a(what, "the trace's step_minutes is not positive");
+  s.values = numbers(find(trace, "alertness"));
+  s.cls = std::move(cls);
+  s.label = std::move(label);
+  s.color = std::move(color);
+  s.dash = std::move(dash);
+  s.width = width;
+  return s;
+}
+
+std::vector<Band> bands_of(const json* list, std::string_view what) {
+  std::vector<Band> out;
+  if (!list || !list->is_array()) return out;
+  for (const json& e : *list) {
+    if (!e.is_object() || !e.contains("start") || !e.contains("end")) not_a(what, "an interval lacks start or end");
+    const json* kind = find(e, "kind");
+    out.push_back({time_of(e.at("start"), what), time_of(e.at("end"), what),
+                   kind && kind->is_string() && kind->get_ref<const std::string&>() == "nap"});
+  }
+  return out;
+}
+
+// ---- Drawing --------------------------------------------------------------------------------
+
+constexpr double kWidth = 1200, kLeft = 74, kRight = 24, kTop = 84, kPlotHeight = 300;
+constexpr const char* kSleepColor = "#388e3c";
+constexpr const char* kNapColor = "#81c784";
+constexpr const char* kShiftColor = "#1565c0";
+constexpr const char* kLightColor = "#d32f2f";
+constexpr const char* kFont = "font-family=\"DejaVu Sans, Arial, Helvetica, sans-serif\"";
+
+double nice_step(double span, int target) {
+  const double raw = span / target;
+  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 2.5, 5.0, 10.0})
+    if (raw <= m * mag) return m * mag;
+  return 10 * mag;
+}
+
+struct Tick {
+  double t;
+  LocalDate local;
+};
+
+// Local clock times 00:00, 06:00, 12:00, 18:00 inside [t0, t1] (a time a switch skips is skipped).
+std::vector<Tick> clock_ticks(const WallClock& clock, double t0, double t1) {
+  std::vector<Tick> out;
+  const long long first = local_of(clock, t0).day - 1, last = local_of(clock, t1).day + 1;
+  for (long long d = first; d <= last; ++d)
+    for (int h = 0; h < 24; h += 6) {
+      const std::vector<double> at = clock.instants_of_local(static_cast<double>(d) * 86400.0 + h * 3600.0);
+      if (at.empty()) continue;
+      const double t = at.front();
+      if (t >= t0 - 1e-6 && t <= t1 + 1e-6) out.push_back({t, {d, h, 0}});
+    }
+  std::sort(out.begin(), out.end(), [](const Tick& a, const Tick& b) { return a.t < b.t; });
+  return out;
+}
+
+class Svg {
+ public:
+  void raw(std::string_view s) { out_ += s; }
+  std::string& str() { return out_; }
+
+  void rect(double x, double y, double w, double h, std::string_view cls, std::string_view fill,
+            std::string_view extra = {}) {
+    out_ += "<rect class=\"" + std::string(cls) + "\" x=\"" + px(x) + "\" y=\"" + px(y) + "\" width=\"" +
+            px(std::max(w, 0.0)) + "\" height=\"" + px(std::max(h, 0.0)) + "\" fill=\"" + std::string(fill) + "\"" +
+            (extra.empty() ? "" : " " + std::string(extra)) + "/>\n";
+  }
+  void line(double x1, double y1, double x2, double y2, std::string_view cls, std::string_view stroke,
+            std::string_view extra = {}) {
+    out_ += "<line class=\"" + std::string(cls) + "\" x1=\"" + px(x1) + "\" y1=\"" + px(y1) + "\" x2=\"" + px(x2) +
+            "\" y2=\"" + px(y2) + "\" stroke=\"" + std::string(stroke) + "\"" +
+            (extra.empty() ? "" : " " + std::string(extra)) + "/>\n";
+  }
+  void text(double x, double y, std::string_view cls, std::string_view content, std::string_view anchor = "start",
+            int size = 11, std::string_view extra = {}) {
+    out_ += "<text class=\"" + std::string(cls) + "\" x=\"" + px(x) + "\" y=\"" + px(y) + "\" font-size=\"" +
+            std::to_string(size) + "\" text-anchor=\"" + std::string(anchor) + "\"" +
+            (extra.empty() ? "" : " " + std::string(extra)) + ">" + escape(content) + "</text>\n";
+  }
+
+ private:
+  std::string out_;
+};
+
+std::string render(const Figure& f) {
+  const double plot_w = kWidth - kLeft - kRight;
+  const double span = std::max(f.t1 - f.t0, 1.0);
+  const auto X = [&](double t) { return kLeft + (std::clamp(t, f.t0, f.t1) - f.t0) / span * plot_w; };
+
+  // Vertical range: every value drawn, and 0.
+  double lo = 0.0, hi = 0.0;
+  for (const Series& s : f.series)
+    for (const auto& v : s.values)
+      if (v && std::isfinite(*v)) {
+        lo = std::min(lo, *v);
+        hi = std::max(hi, *v);
+      }
+  if (hi - lo < 1e-9) hi = lo + 1.0;
+  const double ystep = nice_step(hi - lo, 6);
+  lo = std::floor(lo / ystep - 1e-9) * ystep;
+  hi = std::ceil(hi / ystep + 1e-9) * ystep;
+  const double y_top = kTop, y_bottom = kTop + kPlotHeight;
+  const auto Y = [&](double v) { return y_bottom - (v - lo) / (hi - lo) * kPlotHeight; };
+
+  const double shift_y = y_bottom + 8, strip_h = 12;
+  const double light_y = shift_y + strip_h + 5;
+  const double tick_y = light_y + strip_h + 16;
+  const double day_y = tick_y + 15;
+  const double legend_y = day_y + 28;
+
+  // The legend: swatches in rows.
+  struct Entry {
+    std::string kind;  // "line", "rect"
+    std::string color;
+    std::string dash;
+    double opacity = 1.0;
+    std::string label;
+  };
+  std::vector<Entry> entries;
+  for (const Series& s : f.series) entries.push_back({"line", s.color, s.dash, 1.0, s.label});
+  entries.push_back({"rect", kSleepColor, "", 0.35, "sleep"});
+  if (std::any_of(f.sleep.begin(), f.sleep.end(), [](const Band& b) { return b.nap; }))
+    entries.push_back({"rect", kNapColor, "", 0.45, "nap"});
+  if (f.show_shifts) entries.push_back({"rect", kShiftColor, "", 1.0, "shift"});
+  entries.push_back({"rect", kLightColor, "", 0.8,
+                     "light (deeper red = brighter; max " + fixed(f.max_lux, 0) + " lux)"});
+  const auto entry_width = [](const Entry& e) { return 34.0 + 6.4 * static_cast<double>(e.label.size()) + 18.0; };
+  int rows = 1;
+  {
+    double x = kLeft;
+    for (const Entry& e : entries) {
+      if (x + entry_width(e) > kWidth - kRight && x > kLeft) {
+        ++rows;
+        x = kLeft;
+      }
+      x += entry_width(e);
+    }
+  }
+  int note_rows = static_cast<int>(f.notes.size());
+  const double height = legend_y + rows * 20 + note_rows * 16 + 12;
+
+  Svg svg;
+  svg.raw("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+  svg.raw("<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" + px(kWidth) + "\" height=\"" +
+          px(height) + "\" viewBox=\"0 0 " + px(kWidth) + " " + px(height) + "\" " + kFont + ">\n");
+  svg.raw("<title>" + escape(f.title) + "</title>\n");
+  svg.raw("<desc>" + escape(f.subtitle + "; " + f.period) +
+          ". Alertness is the model's A = (1 - beta)(H+ - H); sleep is shaded green, light is the red band, "
+          "shifts are blue.</desc>\n");
+  svg.rect(0, 0, kWidth, height, "background", "#ffffff");
+  svg.text(kLeft, 26, "title", f.title, "start", 16, "font-weight=\"bold\"");
+  svg.text(kLeft, 46, "subtitle", f.subtitle, "start", 12, "fill=\"#333333\"");
+  svg.text(kLeft, 64, "period", f.period, "start", 12, "fill=\"#333333\"");
+
+  // Plot frame and sleep shading (behind everything else).
+  svg.rect(kLeft, y_top, plot_w, kPlotHeight, "frame", "#ffffff", "stroke=\"#9e9e9e\" stroke-width=\"1\"");
+  for (const Band& b : f.sleep) {
+    if (b.end <= f.t0 || b.start >= f.t1) continue;
+    svg.rect(X(b.start), y_top, X(b.end) - X(b.start), kPlotHeight, b.nap ? "sleep nap" : "sleep main",
+             b.nap ? kNapColor : kSleepColor, b.nap ? "fill-opacity=\"0.45\"" : "fill-opacity=\"0.35\"");
+  }
+
+  // Clock ticks: grid lines, labels every 6 h (fewer when crowded), day labels at midnight.
+  const std::vector<Tick> ticks = clock_ticks(f.clock, f.t0, f.t1);
+  const double px_per_hour = plot_w / (span / 3600.0);
+  const int label_every_hours = px_per_hour * 6 >= 36 ? 6 : px_per_hour * 12 >= 36 ? 12 : 24;
+  const bool grid_6h = px_per_hour * 6 >= 10;
+  const double px_per_day = px_per_hour * 24;
+  const long long day_every = std::max(1LL, static_cast<long long>(std::ceil(78.0 / px_per_day)));
+  // The first (partial) day is named at the left edge unless its first midnight label is close.
+  {
+    const bool first_is_midnight = !ticks.empty() && std::fabs(ticks.front().t - f.t0) < 1 && ticks.front().local.hour == 0;
+    double first_label_x = kWidth;
+    for (const Tick& t : ticks)
+      if (t.local.hour == 0 && t.local.day % day_every == 0) {
+        first_label_x = X(t.t);
+        break;
+      }
+    if (!first_is_midnight && first_label_x - kLeft >= 78)
+      svg.text(kLeft + 2, day_y, "day-label", day_label(local_of(f.clock, f.t0).day), "start", 11, "fill=\"#212121\"");
+  }
+  for (const Tick& t : ticks) {
+    const double x = X(t.t);
+    const bool midnight = t.local.hour == 0;
+    if (grid_6h || midnight)
+      svg.line(x, y_top, x, y_bottom, midnight ? "grid day" : "grid", midnight ? "#bdbdbd" : "#e0e0e0",
+               "stroke-width=\"1\"");
+    svg.line(x, y_bottom, x, light_y + strip_h + 3, "tick", "#616161", "stroke-width=\"1\"");
+    if (t.local.hour % label_every_hours == 0)
+      svg.text(x, tick_y, "tick-x", two_digits(t.local.hour) + ":00", "middle", 10, "fill=\"#424242\"");
+    // The last day label would run off the right edge when its day has barely begun.
+    if (midnight && t.local.day % day_every == 0 && x <= kWidth - kRight - 60)
+      svg.text(x + 2, day_y, "day-label", day_label(t.local.day), "start", 11, "fill=\"#212121\"");
+  }
+  svg.text(kWidth - kRight, day_y + 15, "clock-note", "local time (" + clock_label(f.clock, f.t0, f.t1) + ")", "end",
+           10, "fill=\"#616161\"");
+
+  // Horizontal grid and the alertness axis.
+  for (double v = lo; v <= hi + ystep * 1e-6; v += ystep) {
+    const double y = Y(v);
+    if (std::fabs(v) > ystep * 1e-6) svg.line(kLeft, y, kLeft + plot_w, y, "grid", "#eeeeee", "stroke-width=\"1\"");
+    svg.text(kLeft - 6, y + 3.5, "tick-y", fixed(std::fabs(v) < ystep * 1e-6 ? 0.0 : v, ystep < 1 ? 1 : 0), "end", 10,
+             "fill=\"#424242\"");
+  }
+  svg.raw("<text class=\"axis-title\" x=\"16\" y=\"" + px(y_top + kPlotHeight / 2) +
+          "\" font-size=\"11\" text-anchor=\"middle\" transform=\"rotate(-90 16 " + px(y_top + kPlotHeight / 2) +
+          ")\">alertness A (model)</text>\n");
+  svg.line(kLeft, Y(0), kLeft + plot_w, Y(0), "zero", "#424242", "stroke-width=\"1\" stroke-dasharray=\"4 3\"");
+  if (f.horizon_start && *f.horizon_start > f.t0 && *f.horizon_start < f.t1) {
+    const double x = X(*f.horizon_start);
+    svg.line(x, y_top, x, y_bottom, "horizon-start", "#6a1b9a", "stroke-width=\"1.5\" stroke-dasharray=\"6 3\"");
+    svg.text(x + 4, y_top + 12, "horizon-label", "horizon starts (preparation before)", "start", 10,
+             "fill=\"#6a1b9a\"");
+  }
+
+  // Alertness traces: one polyline per run of numbers.
+  for (const Series& s : f.series) {
+    std::string points;
+    const auto flush = [&] {
+      if (points.empty()) return;
+      svg.raw("<polyline class=\"trace " + s.cls + "\" fill=\"none\" stroke=\"" + s.color + "\" stroke-width=\"" +
+              fixed(s.width, 1) + "\"" + (s.dash.empty() ? "" : " stroke-dasharray=\"" + s.dash + "\"") +
+              " stroke-linejoin=\"round\" points=\"" + points + "\"/>\n");
+      points.clear();
+    };
+    for (std::size_t i = 0; i < s.values.size(); ++i) {
+      const double t = s.start + static_cast<double>(i) * s.step;
+      if (!s.values[i] || !std::isfinite(*s.values[i]) || t < f.t0 - 1e-6 || t > f.t1 + 1e-6) {
+        flush();
+        continue;
+      }
+      if (!points.empty()) points += ' ';
+      points += px(X(t)) + "," + px(Y(*s.values[i]));
+    }
+    flush();
+  }
+
+  // Shift and light strips under the plot.
+  svg.text(kLeft - 6, shift_y + 10, "strip-label", "shifts", "end", 10, "fill=\"#424242\"");
+  svg.rect(kLeft, shift_y, plot_w, strip_h, "strip", "#f5f5f5");
+  for (const Band& b : f.shifts) {
+    if (b.end <= f.t0 || b.start >= f.t1) continue;
+    svg.rect(X(b.start), shift_y, X(b.end) - X(b.start), strip_h, "shift", kShiftColor);
+  }
+  svg.text(kLeft - 6, light_y + 10, "strip-label", "light", "end", 10, "fill=\"#424242\"");
+  svg.rect(kLeft, light_y, plot_w, strip_h, "strip", "#f5f5f5");
+  for (const LightBand& l : f.light) {
+    if (l.lux <= 0 || l.end <= f.t0 || l.start >= f.t1) continue;
+    const double opacity = f.max_lux > 0 ? std::clamp(l.lux / f.max_lux, 0.08, 1.0) : 1.0;
+    svg.rect(X(l.start), light_y, X(l.end) - X(l.start), strip_h, "light", kLightColor,
+             "fill-opacity=\"" + fixed(opacity, 3) + "\"");
+  }
+
+  // Legend.
+  double x = kLeft, y = legend_y;
+  for (const Entry& e : entries) {
+    if (x + entry_width(e) > kWidth - kRight && x > kLeft) {
+      x = kLeft;
+      y += 20;
+    }
+    if (e.kind == "line")
+      svg.line(x, y - 4, x + 28, y - 4, "legend-swatch", e.color,
+               "stroke-width=\"2\"" + (e.dash.empty() ? std::string() : " stroke-dasharray=\"" + e.dash + "\""));
+    else
+      svg.rect(x, y - 10, 28, 12, "legend-swatch", e.color, "fill-opacity=\"" + fixed(e.opacity, 2) + "\"");
+    svg.text(x + 34, y, "legend-label", e.label, "start", 11);
+    x += entry_width(e);
+  }
+  for (const std::string& note : f.notes) {
+    y += 16;
+    svg.text(kLeft, y, "legend-note", note, "start", 10, "fill=\"#616161\"");
+  }
+  svg.raw("</svg>\n");
+  return std::move(svg.str());
+}
+
+std::string objective_words(std::string_view name) {
+  if (name == "shift_alertness") return "alertness on shift";
+  if (name == "cumulative_alertness") return "cumulative alertness";
+  return std::string(name);
+}
+
+std::string summary_number(const json* summary, std::string_view key, int digits) {
+  const json* v = summary ? find(*summary, key) : nullptr;
+  return v && v->is_number() ? fixed(v->get<double>(), digits) : "n/a";
+}
+
+}  // namespace
+
+std::vector<std::string> plot_file_stems(const std::vector<std::string>& worker_ids) {
+  std::vector<std::string> out;
+  std::set<std::string> taken;
+  const auto folded = [](std::string s) {
+    for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+  };
+  for (const std::string& id : worker_ids) {
+    std::string stem;
+    for (char c : id) {
+      const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+                      c == '-' || c == '.';
+      stem += ok ? c : '_';
+    }
+    if (stem.size() > 100) stem.resize(100);
+    if (stem.empty() || stem.front() == '.') stem.insert(stem.begin(), '_');
+    std::string name = stem;
+    for (int n = 2; taken.count(folded(name)); ++n) name = stem + "-" + std::to_string(n);
+    taken.insert(folded(name));
+    out.push_back(name);
+  }
+  return out;
+}
+
+std::string render_plan_svg(const json& plan, const std::string& worker_id) {
+  constexpr std::string_view what = "a plan document";
+  const json* workers = find(plan, "workers");
+  const json* window = find(plan, "window");
+  if (!workers || !workers->is_array() || !window) not_a(what, "it has no workers or window");
+  const json* worker = nullptr;
+  for (const json& w : *workers)
+    if (const json* id = find(w, "id"); id && id->is_string() && id->get_ref<const std::string&>() == worker_id)
+      worker = &w;
+  if (!worker) throw std::out_of_range("the plan has no worker \"" + worker_id + "\"");
+  const json* request = find(plan, "request");
+  const json* timezone = request ? find(*request, "timezone") : nullptr;
+  const json* trace = find(*worker, "trace");
+  if (!trace) not_a(what, "the worker has no trace");
+
+  Figure f;
+  f.clock = clock_of(timezone, window->value("start", json()), what);
+  f.t0 = time_of(window->value("start", json()), what);
+  f.t1 = time_of(window->value("end", json()), what);
+  if (!(f.t1 > f.t0)) not_a(what, "its window is empty");
+  f.series.push_back(series_of(*trace, *trace, "plan", "optimised plan", "#000000", "", 1.8, what));
+  const json* baselines = find(*worker, "baselines");
+  const json* spontaneous = baselines ? find(*baselines, "spontaneous") : nullptr;
+  const json* baseline_trace = spontaneous ? find(*spontaneous, "trace") : nullptr;
+  if (baseline_trace && find(*baseline_trace, "alertness"))
+    f.series.push_back(series_of(*baseline_trace, *baseline_trace, "baseline", "spontaneous baseline", "#8d6e63",
+                                 "5 3", 1.4, what));
+  else
+    f.notes.push_back("The spontaneous baseline's trace is not in this plan document; only the plan is drawn.");
+  f.sleep = bands_of(find(*worker, "sleep_episodes"), what);
+  if (const json* shifts = find(*worker, "shifts")) {
+    f.shifts = bands_of(shifts, what);
+    f.show_shifts = true;
+  }
+  if (const json* light = find(*worker, "light"); light && light->is_array())
+    for (const json& l : *light) {
+      const json* lux = find(l, "lux");
+      if (!l.is_object() || !lux || !lux->is_number()) not_a(what, "a light segment has no lux");
+      f.light.push_back({time_of(l.value("start", json()), what), time_of(l.value("end", json()), what),
+                         lux->get<double>()});
+    }
+  const json* light_settings = request ? find(*request, "light") : nullptr;
+  const json* max_lux = light_settings ? find(*light_settings, "max_lux") : nullptr;
+  f.max_lux = max_lux && max_lux->is_number() ? max_lux->get<double>() : 0.0;
+  for (const LightBand& l : f.light) f.max_lux = std::max(f.max_lux, l.lux);
+  if (const json* horizon = request ? find(*request, "horizon") : nullptr)
+    if (const json* hs = find(*horizon, "start")) f.horizon_start = time_of(*hs, what);
+
+  const json* objective = request ? find(*request, "objective") : nullptr;
+  const std::string objective_name =
+      objective && objective->is_string() ? objective->get<std::string>() : std::string("shift_alertness");
+  f.title = "vigil plan for " + worker_id + ": objective " + objective_words(objective_name);
+  const json* summary = find(*worker, "summary");
+  const json* baseline_summary = spontaneous ? find(*spontaneous, "summary") : nullptr;
+  std::string sub;
+  if (objective_name == "shift_alertness")
+    sub = "mean A on shift " + summary_number(summary, "mean_alertness_on_shift", 2) + " (spontaneous " +
+          summary_number(baseline_summary, "mean_alertness_on_shift", 2) + "); ";
+  if (summary && find(*summary, "mean_vas_on_shift"))
+    sub += "predicted VAS on shift " + summary_number(summary, "mean_vas_on_shift", 0) + " (spontaneous " +
+           summary_number(baseline_summary, "mean_vas_on_shift", 0) + "); ";
+  sub += "objective " + summary_number(summary, "objective", 2) + " (spontaneous " +
+         summary_number(baseline_summary, "objective", 2) + ") alertness h; sleep " +
+         summary_number(summary, "sleep_hours", 1) + " h, naps " + summary_number(summary, "nap_hours", 1) + " h";
+  f.subtitle = sub;
+  f.period = "plan window " + local_text(f.clock, f.t0) + " to " + local_text(f.clock, f.t1) + " (" +
+             clock_label(f.clock, f.t0, f.t1) + "); VAS and alertness are model predictions";
+  return render(f);
+}
+
+std::string render_simulation_svg(const json& result, const json& request) {
+  constexpr std::string_view what = "a simulation result";
+  const json* trace = find(result, "trace");
+  if (!trace || !find(result, "start") || !find(result, "end")) not_a(what, "it has no trace, start or end");
+  const json* timezone = find(result, "timezone");
+  if (!timezone && request.is_object()) timezone = find(request, "timezone");
+
+  Figure f;
+  f.clock = clock_of(timezone, result.at("start"), what);
+  f.t0 = time_of(result.at("start"), what);
+  f.t1 = time_of(result.at("end"), what);
+  if (!(f.t1 > f.t0)) not_a(what, "its horizon is empty");
+  f.series.push_back(series_of(result, *trace, "plan", "alertness", "#000000", "", 1.8, what));
+  f.sleep = bands_of(find(result, "sleep_episodes"), what);
+  if (request.is_object())
+    if (const json* shifts = find(request, "shifts")) {
+      f.shifts = bands_of(shifts, "a simulation request");
+      f.show_shifts = true;
+    }
+  // The light as sampled: sample i holds from its time to the next sample's.
+  const std::vector<std::optional<double>> lux = numbers(find(*trace, "light_lux"));
+  const Series& s = f.series.front();
+  for (std::size_t i = 0; i < lux.size(); ++i) {
+    const double a = s.start + static_cast<double>(i) * s.step, b = std::min(a + s.step, f.t1);
+    const double v = lux[i].value_or(0.0);
+    if (!f.light.empty() && f.light.back().lux == v && std::fabs(f.light.back().end - a) < 1e-6) f.light.back().end = b;
+    else if (b > a) f.light.push_back({a, b, v});
+    f.max_lux = std::max(f.max_lux, v);
+  }
+  if (!lux.empty()) f.notes.push_back("Light as sampled every " + fixed(s.step / 60.0, 0) + " min.");
+
+  const json* model = find(result, "model");
+  const json* summary = find(result, "summary");
+  f.title = "vigil simulation: " + (model && model->is_string() ? model->get<std::string>() : std::string("model"));
+  f.subtitle = "cumulative alertness " + summary_number(summary, "cumulative_alertness", 2) + " alertness h; ";
+  if (const json* mean = summary ? find(*summary, "mean_alertness_on_shift") : nullptr; mean && mean->is_number())
+    f.subtitle += "mean A on shift " + fixed(mean->get<double>(), 2) + "; ";
+  f.subtitle += "sleep " + summary_number(summary, "sleep_hours", 1) + " h";
+  f.period = local_text(f.clock, f.t0) + " to " + local_text(f.clock, f.t1) + " (" + clock_label(f.clock, f.t0, f.t1) +
+             "); alertness is a model prediction";
+  return render(f);
+}
+
+}  // namespace vigil::api

@@ -1,0 +1,49 @@
+// SVG 1.1 figures of plans and simulations, in the style of the seed paper's figures: alertness over
+// time with sleep shaded green (naps lighter), the light as a red band whose depth is the
+// illuminance, shifts as blue bars, local clock times on the time axis (ticks every 6 h, day labels
+// at midnight; fewer labels on long windows), a zero line and a legend. The output is one
+// self-contained text document: no scripts, no external fonts, images or style sheets; every text
+// taken from the input (worker ids, zone names) is XML-escaped.
+//
+// Elements carry a class naming what they draw, so that tests and style sheets can find them:
+//   rect.sleep.main / rect.sleep.nap   one per sleep episode (nap: kind "nap")
+//   rect.shift                         one per shift
+//   rect.light                         one per light segment with lux > 0 (fill-opacity = lux / max)
+//   polyline.trace.plan                the plan's (or the simulation's) alertness
+//   polyline.trace.baseline            the spontaneous baseline's alertness (plans with its trace)
+//   text.tick-x / text.day-label       clock-time tick labels ("06:00") and day labels ("Tue 03 Mar")
+//   line.zero                          A = 0
+// A trace with null samples is drawn as one polyline per run of numbers.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace vigil::api {
+
+// The figure of one worker of a plan document, as `vigil optimize` prints it (plan_response.h):
+// the plan's alertness (trace.alertness) against the spontaneous baseline's
+// (baselines.spontaneous.trace.alertness; left out, with a note in the legend, when the document
+// lacks it), the plan's sleep episodes, light segments and the worker's shifts (optional). The
+// clock on the axis is the plan's: request.timezone when the plan names one, otherwise the offset
+// of window.start. Throws std::out_of_range when the plan holds no worker `worker_id`, and
+// std::invalid_argument when the document is not a plan.
+std::string render_plan_svg(const nlohmann::json& plan, const std::string& worker_id);
+
+// The figure of a simulation result (simulation_response.h): its alertness, sleep episodes and
+// sampled light. The result does not list the shifts; pass the simulation request as `request` to
+// mark them (and to use its "timezone" for the axis, if the result does not name it). The clock is
+// the result's "timezone" if present, else the offset of its start. Throws std::invalid_argument
+// when `result` is not a simulation result.
+std::string render_simulation_svg(const nlohmann::json& result, const nlohmann::json& request = nullptr);
+
+// File names (without extension) for the workers' figures: each id with every character outside
+// [A-Za-z0-9_.-] replaced by '_', a leading '.' prefixed with '_' (no hidden files, no "." or ".."),
+// and "-2", "-3", ... appended where two names would collide (case-insensitively, for file systems
+// that fold case). Worker ids of a valid plan are already [A-Za-z0-9._-]{1,64}; this also guards
+// documents from elsewhere.
+std::vector<std::string> plot_file_stems(const std::vector<std::string>& worker_ids);
+
+}  // namespace vigil::api

@@ -1,0 +1,498 @@
+#include "server/http_routes.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <exception>
+#include <map>
+#include <random>
+
+#include <spdlog/spdlog.h>
+
+#include "api/problem.h"
+#include "api/simulate.h"
+#include "server/http_metrics.h"
+
+namespace vigil::server {
+
+namespace {
+
+using nlohmann::json;
+
+constexpr std::string_view kProblemBase = "https://vigil.dev/problems/";
+constexpr std::size_t kMaxListLimit = 1000;
+constexpr std::size_t kDefaultListLimit = 100;
+
+HttpResponse json_response(int status, const json& body) {
+  HttpResponse r;
+  r.status = status;
+  r.content_type = "application/json";
+  // Invalid UTF-8 cannot come out of the api layer's documents, but never throw here.
+  r.body = body.dump(-1, ' ', false, json::error_handler_t::replace);
+  return r;
+}
+
+std::string lower(std::string_view s) {
+  std::string out(s);
+  std::transform(out.begin(), out.end(), out.begin(), [](unsigned char c) { return std::tolower(c); });
+  return out;
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+// For messages: a bounded, printable echo of something the client sent.
+std::string echo(std::string_view s) {
+  std::string out;
+  for (char c : s.substr(0, 200)) out += (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) ? '?' : c;
+  if (s.size() > 200) out += "...";
+  return out;
+}
+
+// application/json, optionally with parameters; a charset parameter must name UTF-8.
+bool is_json_content_type(std::string_view value) {
+  const std::size_t semicolon = value.find(';');
+  if (lower(trim(value.substr(0, semicolon))) != "application/json") return false;
+  while (semicolon != std::string_view::npos && !value.empty()) {
+    value.remove_prefix(std::min(value.size(), value.find(';') + 1));
+    const std::size_t next = value.find(';');
+    const std::string_view param = trim(value.substr(0, next));
+    const std::size_t eq = param.find('=');
+    if (eq != std::string_view::npos && lower(trim(param.substr(0, eq))) == "charset") {
+      std::string cs = lower(trim(param.substr(eq + 1)));
+      if (cs.size() >= 2 && cs.front() == '"' && cs.back() == '"') cs = cs.substr(1, cs.size() - 2);
+      if (cs != "utf-8" && cs != "utf8") return false;
+    }
+    if (next == std::string_view::npos) break;
+  }
+  return true;
+}
+
+int hex_value(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+std::string percent_decode(std::string_view s) {
+  std::string out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '+') {
+      out += ' ';
+    } else if (s[i] == '%' && i + 2 < s.size() && hex_value(s[i + 1]) >= 0 && hex_value(s[i + 2]) >= 0) {
+      out += static_cast<char>(hex_value(s[i + 1]) * 16 + hex_value(s[i + 2]));
+      i += 2;
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
+
+struct Target {
+  std::string path;
+  std::map<std::string, std::string> query;  // the first value of each parameter
+};
+
+Target split_target(std::string_view target) {
+  Target t;
+  const std::size_t q = target.find('?');
+  t.path = std::string(target.substr(0, q));
+  if (q == std::string_view::npos) return t;
+  std::string_view rest = target.substr(q + 1);
+  if (const std::size_t hash = rest.find('#'); hash != std::string_view::npos) rest = rest.substr(0, hash);
+  while (!rest.empty()) {
+    const std::size_t amp = rest.find('&');
+    const std::string_view pair = rest.substr(0, amp);
+    const std::size_t eq = pair.find('=');
+    std::string key = percent_decode(pair.substr(0, eq));
+    std::string value = eq == std::string_view::npos ? std::string() : percent_decode(pair.substr(eq + 1));
+    if (!key.empty()) t.query.emplace(std::move(key), std::move(value));
+    if (amp == std::string_view::npos) break;
+    rest = rest.substr(amp + 1);
+  }
+  return t;
+}
+
+// A 400 problem naming a query parameter: errors [{pointer: "", parameter, detail}].
+HttpResponse parameter_problem(const std::string& parameter, const std::string& detail) {
+  json problem = {{"type", std::string(kProblemBase) + "invalid-parameter"},
+                  {"title", "Invalid query parameter"},
+                  {"status", 400},
+                  {"detail", parameter + ": " + detail},
+                  {"errors", json::array({{{"pointer", ""}, {"parameter", parameter}, {"detail", detail}}})}};
+  return problem_response(problem);
+}
+
+std::optional<long> parse_integer(const std::string& text) {
+  if (text.empty() || text.size() > 18) return std::nullopt;
+  if (!std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c); })) return std::nullopt;
+  return std::strtol(text.c_str(), nullptr, 10);
+}
+
+std::optional<double> parse_seconds(const std::string& text) {
+  if (text.empty() || text.size() > 32) return std::nullopt;
+  bool dot = false;
+  for (char c : text) {
+    if (c == '.' && !dot) dot = true;
+    else if (!std::isdigit(static_cast<unsigned char>(c))) return std::nullopt;
+  }
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end != text.c_str() + text.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+// Plan ids are 32 hex digits today; anything outside a conservative alphabet cannot be one.
+bool plausible_id(std::string_view id) {
+  return !id.empty() && id.size() <= 128 && std::all_of(id.begin(), id.end(), [](unsigned char c) {
+    return std::isalnum(c) || c == '-' || c == '_';
+  });
+}
+
+HttpResponse not_found_plan(std::string_view id) {
+  return problem_response(404, "plan-not-found", "Plan not found",
+                          plausible_id(id) ? "no plan with id " + std::string(id) : "no plan with this id");
+}
+
+HttpResponse method_not_allowed(const std::string& method, const std::string& path, const std::string& allow) {
+  HttpResponse r = problem_response(405, "method-not-allowed", "Method not allowed",
+                                    echo(method) + " is not allowed on " + echo(path) + "; allowed: " + allow);
+  r.headers.emplace_back("Allow", allow);
+  return r;
+}
+
+HttpResponse unsupported_media_type(const std::string& content_type) {
+  HttpResponse r = problem_response(
+      415, "unsupported-media-type", "Unsupported media type",
+      content_type.empty() ? "the request body needs Content-Type: application/json"
+                           : "the request body must be application/json (UTF-8), not " + echo(content_type));
+  r.headers.emplace_back("Accept-Post", "application/json");
+  return r;
+}
+
+HttpResponse internal_error(const char* what) {
+  spdlog::error("internal error: {}", what);
+  return problem_response(500, "internal-error", "Internal server error",
+                          "an unexpected error occurred; the request id in X-Request-Id identifies it in the log");
+}
+
+// Runs an api operation, mapping its problems onto responses.
+template <typename F>
+HttpResponse guarded(F f) {
+  try {
+    return f();
+  } catch (const api::ProblemError& problem) {
+    if (problem.status() >= 500) spdlog::error("{}: {}", problem.type(), problem.what());
+    return problem_response(problem.to_json());
+  } catch (const QueueFull& full) {
+    HttpResponse r = problem_response(503, "queue-full", "Plan queue full",
+                                      "the plan queue is full; retry after " +
+                                          std::to_string(full.retry_after.count()) + " s");
+    r.headers.emplace_back("Retry-After", std::to_string(std::max<long long>(1, full.retry_after.count())));
+    return r;
+  } catch (const std::exception& e) {
+    return internal_error(e.what());
+  } catch (...) {
+    return internal_error("unknown exception");
+  }
+}
+
+// The routes: a template for metrics, the methods it allows, and whether it takes a JSON body.
+struct Match {
+  std::string route;
+  std::string allow;       // "GET", "GET, POST", ...
+  std::string id;          // the {id} segment, if any
+  bool found = false;
+};
+
+Match match(const std::string& path) {
+  if (path == "/v1/simulations") return {"/v1/simulations", "POST", "", true};
+  if (path == "/v1/plans") return {"/v1/plans", "GET, POST", "", true};
+  if (path == "/healthz") return {"/healthz", "GET", "", true};
+  if (path == "/readyz") return {"/readyz", "GET", "", true};
+  if (path == "/metrics") return {"/metrics", "GET", "", true};
+  if (path == "/openapi.yaml") return {"/openapi.yaml", "GET", "", true};
+  constexpr std::string_view prefix = "/v1/plans/";
+  if (path.starts_with(prefix)) {
+    const std::string rest = path.substr(prefix.size());
+    const std::size_t slash = rest.find('/');
+    const std::string id = rest.substr(0, slash);
+    if (id.empty()) return {};
+    if (slash == std::string::npos) return {"/v1/plans/{id}", "GET, DELETE", id, true};
+    const std::string sub = rest.substr(slash);
+    if (sub == "/result") return {"/v1/plans/{id}/result", "GET", id, true};
+    if (sub == "/events") return {"/v1/plans/{id}/events", "GET", id, true};
+  }
+  return {};
+}
+
+bool allows(const std::string& allow, const std::string& method) {
+  std::string_view rest = allow;
+  while (!rest.empty()) {
+    const std::size_t comma = rest.find(',');
+    if (trim(rest.substr(0, comma)) == method) return true;
+    if (comma == std::string_view::npos) break;
+    rest = rest.substr(comma + 1);
+  }
+  return false;
+}
+
+// The checks that need only the request line and headers.
+std::optional<HttpResponse> check_head(const Match& m, const std::string& method, const std::string& path,
+                                       const std::string& content_type) {
+  if (!m.found)
+    return problem_response(404, "not-found", "Not found", "no resource at " + echo(path));
+  if (!allows(m.allow, method)) return method_not_allowed(method, path, m.allow);
+  if (method == "POST" && !is_json_content_type(content_type)) return unsupported_media_type(content_type);
+  return std::nullopt;
+}
+
+json created_document(const PlanRecord& record) {
+  const json doc = status_document(record);
+  return {{"id", doc.at("id")}, {"status", doc.at("status")}, {"created_at", doc.at("created_at")}};
+}
+
+}  // namespace
+
+HttpResponse problem_response(int status, std::string_view kind, std::string_view title, const std::string& detail) {
+  return problem_response(
+      api::ProblemError(std::string(kProblemBase) + std::string(kind), std::string(title), status, {{"", detail}})
+          .to_json());
+}
+
+HttpResponse problem_response(const json& problem) {
+  HttpResponse r = json_response(problem.value("status", 500), problem);
+  r.content_type = "application/problem+json";
+  return r;
+}
+
+std::string sse_event(const PlanRecord& record) {
+  std::string out = is_finished(record.status) ? "event: status\n" : "event: progress\n";
+  out += "id: " + std::to_string(record.version) + "\n";
+  out += "data: " + status_document(record).dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n";
+  return out;
+}
+
+std::string request_id_for(std::string_view incoming) {
+  std::string id;
+  for (char c : incoming) {
+    if (id.size() >= 128) break;
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (std::isalnum(u) || c == '.' || c == '_' || c == ':' || c == '@' || c == '/' || c == '+' || c == '=' ||
+        c == '-')
+      id += c;
+  }
+  if (!id.empty()) return id;
+  thread_local std::mt19937_64 rng{std::random_device{}()};
+  char buf[33];
+  std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(rng()),
+                static_cast<unsigned long long>(rng()));
+  return buf;
+}
+
+Router::Router(PlanService& plans, HttpMetrics& metrics, RouterOptions options)
+    : plans_(plans), metrics_(metrics), options_(options) {}
+
+std::optional<HttpResponse> Router::precheck(const std::string& method, const std::string& target,
+                                             const std::string& content_type) const {
+  const Target t = split_target(target);
+  return check_head(match(t.path), method, t.path, content_type);
+}
+
+HttpResponse Router::plan_status_response(const std::optional<PlanRecord>& record) const {
+  if (!record) return problem_response(404, "plan-not-found", "Plan not found", "no such plan");
+  HttpResponse r = json_response(200, status_document(*record));
+  if (!is_finished(record->status)) r.headers.emplace_back("Retry-After", std::to_string(options_.retry_after.count()));
+  return r;
+}
+
+Routed Router::route(HttpRequest request) const {
+  Routed out;
+  try {
+    const Target t = split_target(request.target);
+    const Match m = match(t.path);
+    out.route = m.found ? m.route : "unmatched";
+    if (auto error = check_head(m, request.method, t.path, request.content_type)) {
+      out.action = std::move(*error);
+      return out;
+    }
+    const std::string& method = request.method;
+
+    if (m.route == "/v1/simulations") {
+      out.action = DeferredWork{[body = std::move(request.body)] {
+        return guarded([&] { return json_response(200, api::run_simulation(api::parse_json_text(body))); });
+      }};
+      return out;
+    }
+
+    if (m.route == "/v1/plans" && method == "POST") {
+      PlanService* plans = &plans_;
+      out.action = DeferredWork{[plans, body = std::move(request.body)] {
+        return guarded([&] {
+          const PlanRecord record = plans->submit(api::parse_json_text(body));
+          HttpResponse r = json_response(202, created_document(record));
+          r.headers.emplace_back("Location", "/v1/plans/" + record.id);
+          return r;
+        });
+      }};
+      return out;
+    }
+
+    if (m.route == "/v1/plans") {  // GET: the list
+      std::optional<PlanStatus> status;
+      if (auto it = t.query.find("status"); it != t.query.end()) {
+        status = parse_plan_status(it->second);
+        if (!status) {
+          out.action = parameter_problem(
+              "status", "must be one of queued, running, succeeded, failed, cancelled, not \"" + echo(it->second) + "\"");
+          return out;
+        }
+      }
+      std::size_t limit = kDefaultListLimit;
+      if (auto it = t.query.find("limit"); it != t.query.end()) {
+        const auto n = parse_integer(it->second);
+        if (!n || *n < 1 || *n > static_cast<long>(kMaxListLimit)) {
+          out.action = parameter_problem("limit", "must be a whole number from 1 to " + std::to_string(kMaxListLimit) +
+                                                      ", not \"" + echo(it->second) + "\"");
+          return out;
+        }
+        limit = static_cast<std::size_t>(*n);
+      }
+      std::string cursor;
+      if (auto it = t.query.find("cursor"); it != t.query.end()) cursor = it->second;
+      PlanPage page;
+      try {
+        page = plans_.list(status, limit, cursor);
+      } catch (const std::invalid_argument&) {
+        out.action = parameter_problem("cursor", "is not a cursor this service returned (use next_cursor as given)");
+        return out;
+      }
+      json items = json::array();
+      for (const PlanRecord& r : page.items) items.push_back(status_document(r));
+      out.action = json_response(200, {{"items", items},
+                                       {"next_cursor", page.next_cursor ? json(*page.next_cursor) : json(nullptr)}});
+      return out;
+    }
+
+    if (m.route == "/v1/plans/{id}" && method == "DELETE") {
+      if (!plausible_id(m.id)) {
+        out.action = not_found_plan(m.id);
+        return out;
+      }
+      // Cancelling a running plan waits for its optimiser to stop: not on an I/O thread.
+      PlanService* plans = &plans_;
+      out.action = DeferredWork{[plans, id = m.id] {
+        return guarded([&] {
+          PlanRecord record;
+          switch (plans->cancel(id, &record)) {
+            case CancelResult::kCancelled: return json_response(200, status_document(record));
+            case CancelResult::kNotFound: return not_found_plan(id);
+            case CancelResult::kAlreadyFinished: break;
+          }
+          const auto now = plans->get(id);
+          const std::string state = now ? to_string(now->status) : "finished";
+          return problem_response(409, "plan-finished", "Plan already finished",
+                                  "plan " + id + " has already finished (status " + state +
+                                      "); only queued or running plans can be cancelled");
+        });
+      }};
+      return out;
+    }
+
+    if (m.route == "/v1/plans/{id}") {  // GET
+      std::chrono::milliseconds wait{0};
+      if (auto it = t.query.find("wait"); it != t.query.end()) {
+        const auto s = parse_seconds(it->second);
+        if (!s || *s > static_cast<double>(options_.max_wait.count())) {
+          out.action = parameter_problem("wait", "must be a number of seconds from 0 to " +
+                                                     std::to_string(options_.max_wait.count()) + ", not \"" +
+                                                     echo(it->second) + "\"");
+          return out;
+        }
+        wait = std::chrono::milliseconds(static_cast<long long>(std::llround(*s * 1000.0)));
+      }
+      const auto record = plausible_id(m.id) ? plans_.get(m.id) : std::nullopt;
+      if (!record) {
+        out.action = not_found_plan(m.id);
+      } else if (wait.count() > 0 && !is_finished(record->status)) {
+        out.action = LongPoll{m.id, record->version, wait};
+      } else {
+        out.action = plan_status_response(record);
+      }
+      return out;
+    }
+
+    if (m.route == "/v1/plans/{id}/result") {
+      if (!plausible_id(m.id)) {
+        out.action = not_found_plan(m.id);
+        return out;
+      }
+      // A roster's plan can be many megabytes of JSON: rendered off the I/O threads.
+      PlanService* plans = &plans_;
+      out.action = DeferredWork{[plans, id = m.id, retry = options_.retry_after] {
+        return guarded([&] {
+          if (auto result = plans->result(id)) return json_response(200, *result);
+          const auto record = plans->get(id);
+          if (!record) return not_found_plan(id);
+          const std::string state = to_string(record->status);
+          HttpResponse r = problem_response(
+              409, "plan-not-succeeded", "Plan has no result",
+              is_finished(record->status)
+                  ? "plan " + id + " is " + state + "; only a succeeded plan has a result"
+                  : "plan " + id + " is " + state + "; GET /v1/plans/" + id + " until it has succeeded");
+          if (!is_finished(record->status)) r.headers.emplace_back("Retry-After", std::to_string(retry.count()));
+          return r;
+        });
+      }};
+      return out;
+    }
+
+    if (m.route == "/v1/plans/{id}/events") {
+      if (plausible_id(m.id) && plans_.get(m.id)) out.action = EventStream{m.id};
+      else out.action = not_found_plan(m.id);
+      return out;
+    }
+
+    if (m.route == "/healthz") {
+      out.action = json_response(200, {{"status", "ok"}});
+      return out;
+    }
+    if (m.route == "/readyz") {
+      if (plans_.ready() && !draining_)
+        out.action = json_response(200, {{"status", "ready"}});
+      else
+        out.action = problem_response(503, "not-ready", "Not ready",
+                                      draining_ ? "the service is shutting down" : "the plan service is not running");
+      return out;
+    }
+    if (m.route == "/metrics") {
+      HttpResponse r;
+      r.content_type = "text/plain; version=0.0.4; charset=utf-8";
+      r.body = metrics_.render(plans_.metrics());
+      out.action = std::move(r);
+      return out;
+    }
+    if (m.route == "/openapi.yaml") {
+      HttpResponse r;
+      r.content_type = "application/yaml";
+      r.body = std::string(openapi_yaml());
+      out.action = std::move(r);
+      return out;
+    }
+    out.action = internal_error(("unhandled route " + m.route).c_str());
+  } catch (const std::exception& e) {
+    out.action = internal_error(e.what());
+  } catch (...) {
+    out.action = internal_error("unknown exception");
+  }
+  if (out.route.empty()) out.route = "unmatched";
+  return out;
+}
+
+}  // namespace vigil::server

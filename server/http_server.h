@@ -1,0 +1,61 @@
+// `vigil serve`: the HTTP/1.1 front end (Boost.Beast) of the API. This header is Beast-free so that
+// main.cpp and tests compile fast; the Beast code is in http_server.cpp and http_session.cpp.
+//
+// Threads: `io_threads` run the sockets (accept, read, write, timers) and never do CPU work;
+// synchronous simulations and the parsing/validation of request bodies run on a separate pool of
+// `request_threads`; plans run on the PlanService's own threads.
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace vigil::server {
+
+class PlanService;
+
+struct HttpServerOptions {
+  std::string host = "127.0.0.1";
+  std::uint16_t port = 8080;  // 0: any free port (see HttpServer::port())
+  int io_threads = 1;
+  int request_threads = 2;    // synchronous simulations, request parsing and validation
+  // Requests waiting for or running on the request pool before new ones get 503.
+  std::size_t request_queue_limit = 64;
+  std::size_t body_limit = 1024 * 1024;  // bytes; larger bodies get 413
+  std::size_t header_limit = 16 * 1024;  // bytes of request line and headers; more gets 431
+  // The time a client has to send a whole request (headers and body), and to read each part of a
+  // response; also how long an idle keep-alive connection stays open. Slower clients are dropped.
+  std::chrono::milliseconds request_timeout{30000};
+  std::chrono::milliseconds sse_heartbeat{15000};  // comment lines on idle event streams
+  std::chrono::seconds max_wait{30};               // the largest ?wait= of a long-poll
+  bool handle_signals = true;                      // SIGINT and SIGTERM call stop()
+};
+
+class HttpServer {
+ public:
+  // Binds and listens at once (throws std::system_error when it cannot, e.g. the port is taken).
+  HttpServer(const HttpServerOptions& options, PlanService& plans);
+  ~HttpServer();
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  std::uint16_t port() const;  // the bound port (the chosen one when options.port was 0)
+  std::string url() const;     // "http://127.0.0.1:8080"
+
+  // Serves on the calling thread plus io_threads - 1 more until stop(); then stops accepting,
+  // finishes or closes the open connections (at most a couple of seconds) and returns.
+  void run();
+  // Thread-safe; also what SIGINT/SIGTERM do.
+  void stop();
+  // The signal that stopped the server, if one did.
+  std::optional<int> stop_signal() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vigil::server
