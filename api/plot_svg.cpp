@@ -509,7 +509,7 @@ std::string render_plan_svg(const json& plan, const std::string& worker_id) {
   constexpr std::string_view what = "a plan document";
   const json* workers = find(plan, "workers");
   const json* window = find(plan, "window");
-  if (!workers || !workers->is_array() || !window) not_a(what, "it has no workers or window");
+  if (!workers || !workers->is_array() || !window || !window->is_object()) not_a(what, "it has no workers or window");
   const json* worker = nullptr;
   for (const json& w : *workers)
     if (const json* id = find(w, "id"); id && id->is_string() && id->get_ref<const std::string&>() == worker_id)

@@ -195,6 +195,7 @@ TEST_CASE("render_plan_svg draws a plan without a baseline trace and refuses unk
   CHECK_THAT(only(with_class(doc, "text", "legend-note")).text, Catch::Contains("not in this plan document"));
   CHECK_THROWS_AS(render_plan_svg(plan, "nobody"), std::out_of_range);
   CHECK_THROWS_AS(render_plan_svg(json::object(), "nurse-1"), std::invalid_argument);
+  CHECK_THROWS_AS(render_plan_svg(json{{"workers", json::array()}, {"window", "x"}}, "nurse-1"), std::invalid_argument);
   // Null samples break the line instead of drawing it through 0.
   plan["workers"][0]["trace"]["alertness"][10] = nullptr;
   CHECK(with_class(parse_xml(render_plan_svg(plan, "nurse-1")), "polyline", "plan").size() == 2);
