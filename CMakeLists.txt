@@ -22,6 +22,8 @@ find_package(date CONFIG REQUIRED)
 find_package(Boost 1.81 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(spdlog REQUIRED)
+# The durable plan store (server/sqlite_plan_store.cpp; Debian libsqlite3-dev).
+find_package(SQLite3 REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # The models' hot loops gain ~10% from -O3; nothing reads errno after a math call, so libm may
@@ -47,7 +49,7 @@ target_link_libraries(vigil_api PUBLIC vigil_core nlohmann_json::nlohmann_json d
 file(GLOB VIGIL_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/*.cpp)
 list(REMOVE_ITEM VIGIL_SERVER_SOURCES ${CMAKE_SOURCE_DIR}/server/main.cpp)
 add_library(vigil_server STATIC ${VIGIL_SERVER_SOURCES})
-target_link_libraries(vigil_server PUBLIC vigil_api Boost::headers Threads::Threads spdlog::spdlog)
+target_link_libraries(vigil_server PUBLIC vigil_api Boost::headers Threads::Threads spdlog::spdlog SQLite::SQLite3)
 # GET /openapi.yaml serves the repository's openapi.yaml, embedded at build time.
 set(VIGIL_OPENAPI_CPP ${CMAKE_BINARY_DIR}/generated/openapi_yaml.cpp)
 add_custom_command(

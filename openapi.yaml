@@ -71,6 +71,7 @@ paths:
                   end: "2026-03-06T12:00:00+01:00"
                   shifts:
                     - {start: "2026-03-02T23:00:00+01:00", end: "2026-03-03T07:00:00+01:00"}
+      security: [{}, {bearerAuth: []}]
       responses:
         '200':
           description: The simulated traces, sleep episodes and summary.
@@ -80,6 +81,7 @@ paths:
             application/json:
               schema: {$ref: '#/components/schemas/SimulationResult'}
         '400': {$ref: '#/components/responses/MalformedJson'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '413': {$ref: '#/components/responses/PayloadTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/InvalidRequest'}
@@ -101,6 +103,15 @@ paths:
       description: |
         Validates the plan request at once (422 naming every offending field) and queues it. The
         queue is bounded (`--queue-limit`); when it is full the answer is 503 with `Retry-After`.
+        Accepted plans are stored durably: after a restart or crash of the server, queued and
+        interrupted plans run again and finished results stay readable until `--retention` passes.
+
+        With an `Idempotency-Key`, a retry with the same key and an equal body answers 202 with the
+        original plan (same id, its current status, `Idempotent-Replayed: true`) instead of queueing
+        another; the same key with a different body is 422 (`idempotency-key-reused`). Keys are kept
+        with their plans, across restarts.
+      parameters:
+        - $ref: '#/components/parameters/IdempotencyKey'
       requestBody:
         required: true
         content:
@@ -121,6 +132,7 @@ paths:
                         - {start: "2026-03-04T23:00:00+01:00", end: "2026-03-05T07:00:00+01:00"}
                       habitual_light: {'on': "06:00", 'off': "22:00", lux: 150}
                       tau_hours: 24.2
+      security: [{}, {bearerAuth: []}]
       responses:
         '202':
           description: Accepted and queued. Follow the plan at the URL in Location.
@@ -128,6 +140,9 @@ paths:
             Location:
               description: The plan's status resource, /v1/plans/{id}.
               schema: {type: string, examples: [/v1/plans/3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60]}
+            Idempotent-Replayed:
+              description: Present (`true`) when this answers a retry with a known Idempotency-Key.
+              schema: {type: string, enum: ['true']}
             X-Request-Id: {$ref: '#/components/headers/XRequestId'}
           content:
             application/json:
@@ -139,9 +154,18 @@ paths:
                     status: queued
                     created_at: "2026-03-01T10:00:00+00:00"
         '400': {$ref: '#/components/responses/MalformedJson'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '413': {$ref: '#/components/responses/PayloadTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
-        '422': {$ref: '#/components/responses/InvalidRequest'}
+        '422':
+          description: |
+            The plan request is invalid (`invalid-request`, naming each field by JSON Pointer), or
+            its Idempotency-Key was used before with a different body (`idempotency-key-reused`).
+          headers:
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
         '500': {$ref: '#/components/responses/InternalError'}
         '503': {$ref: '#/components/responses/QueueFull'}
     get:
@@ -161,6 +185,7 @@ paths:
           in: query
           description: The `next_cursor` of the previous page (opaque).
           schema: {type: string}
+      security: [{}, {bearerAuth: []}]
       responses:
         '200':
           description: One page of status documents.
@@ -184,6 +209,7 @@ paths:
                         finished_at: "2026-03-01T10:00:01+00:00"
                     next_cursor: null
         '400': {$ref: '#/components/responses/InvalidParameter'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '500': {$ref: '#/components/responses/InternalError'}
   /v1/plans/{id}:
     parameters:
@@ -201,6 +227,7 @@ paths:
           in: query
           description: Long-poll for up to this many seconds.
           schema: {type: number, minimum: 0, maximum: 30, default: 0}
+      security: [{}, {bearerAuth: []}]
       responses:
         '200':
           description: The status document.
@@ -225,6 +252,7 @@ paths:
                     started_at: "2026-03-01T10:00:00+00:00"
                     finished_at: null
         '400': {$ref: '#/components/responses/InvalidParameter'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/PlanNotFound'}
         '500': {$ref: '#/components/responses/InternalError'}
     delete:
@@ -234,6 +262,7 @@ paths:
       description: |
         A queued plan is cancelled at once; a running one stops at its optimiser's next iteration
         (well within 200 ms). The record is kept with status `cancelled`.
+      security: [{}, {bearerAuth: []}]
       responses:
         '200':
           description: Cancelled; the plan's status document.
@@ -242,6 +271,7 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/PlanStatus'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/PlanNotFound'}
         '409':
           description: The plan has already finished (succeeded, failed or cancelled).
@@ -259,6 +289,7 @@ paths:
       operationId: getPlanResult
       tags: [plans]
       summary: A succeeded plan's result.
+      security: [{}, {bearerAuth: []}]
       responses:
         '200':
           description: The plan, the same document as `vigil optimize`.
@@ -267,6 +298,7 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/PlanResult'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/PlanNotFound'}
         '409':
           description: |
@@ -296,6 +328,7 @@ paths:
         document, and then the stream ends. Each event's `id` is the record's version and its
         `data` one status document (schema `PlanStatus`) on one line. Comment lines
         (`: heartbeat`) keep idle streams open (every 15 s by default, `--heartbeat`).
+      security: [{}, {bearerAuth: []}]
       responses:
         '200':
           description: The event stream.
@@ -320,6 +353,7 @@ paths:
                     event: status
                     id: 9
                     data: {"id":"3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60","status":"succeeded","progress":{"workers_done":1,"workers_total":1,"workers":[{"id":"night-nurse","iteration":412,"objective":-21.5}]},"created_at":"2026-03-01T10:00:00+00:00","started_at":"2026-03-01T10:00:00+00:00","finished_at":"2026-03-01T10:00:01+00:00"}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/PlanNotFound'}
         '500': {$ref: '#/components/responses/InternalError'}
   /healthz:
@@ -826,6 +860,14 @@ components:
       required: true
       description: The plan's id (from POST /v1/plans).
       schema: {type: string, examples: [3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60]}
+    IdempotencyKey:
+      name: Idempotency-Key
+      in: header
+      required: false
+      description: |
+        The client's key for this submission (1 to 255 visible ASCII characters; 400 otherwise):
+        retries with the same key and body return the original plan.
+      schema: {type: string, minLength: 1, maxLength: 255, examples: [roster-2026-03-week-10]}
     XRequestId:
       name: X-Request-Id
       in: header
@@ -839,7 +881,26 @@ components:
     RetryAfter:
       description: Seconds to wait before retrying.
       schema: {type: integer, minimum: 1}
+  securitySchemes:
+    bearerAuth:
+      type: http
+      scheme: bearer
+      description: |
+        Only when the server runs with `--api-keys FILE`: every /v1 request then needs
+        `Authorization: Bearer <key>` (else 401 with `WWW-Authenticate: Bearer`), and a key sees only
+        the plans submitted with a key of the same name (404 for the others'; lists are filtered).
+        Without `--api-keys` no authentication is asked for.
   responses:
+    Unauthorized:
+      description: API keys are on (`--api-keys`) and the request has no valid Bearer key in `Authorization`.
+      headers:
+        WWW-Authenticate:
+          description: The scheme to use, `Bearer realm="vigil"` (with `error="invalid_token"` for a wrong key).
+          schema: {type: string}
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
     BadRequest:
       description: The request is not valid HTTP/1.1 (the connection is closed after this answer).
       content:

@@ -59,7 +59,7 @@ struct ServerState {
   ServerState(const HttpServerOptions& o, PlanService& p)
       : options(o),
         plans(p),
-        router(p, metrics, RouterOptions{o.max_wait, std::chrono::seconds(1)}),
+        router(p, metrics, RouterOptions{o.max_wait, std::chrono::seconds(1), o.api_keys}),
         gate(std::make_shared<Gate>()),
         ioc(std::max(1, o.io_threads)),
         request_pool(static_cast<std::size_t>(std::max(1, o.request_threads))) {}

@@ -243,6 +243,44 @@ bool allows(const std::string& allow, const std::string& method) {
   return false;
 }
 
+bool valid_idempotency_key(const std::string& key) {
+  if (key.empty() || key.size() > 255) return false;
+  for (char c : key)
+    if (c < 0x20 || c > 0x7e) return false;
+  return true;
+}
+
+HttpResponse header_problem(const std::string& header, const std::string& detail) {
+  json problem = {{"type", std::string(kProblemBase) + "invalid-header"},
+                  {"title", "Invalid header"},
+                  {"status", 400},
+                  {"detail", header + ": " + detail},
+                  {"errors", json::array({{{"pointer", ""}, {"parameter", header}, {"detail", detail}}})}};
+  return problem_response(problem);
+}
+
+// The token of `Authorization: Bearer <token>`, or "" when the header is absent or another scheme.
+std::string bearer_token(std::string_view header) {
+  while (!header.empty() && header.front() == ' ') header.remove_prefix(1);
+  constexpr std::string_view kScheme = "bearer ";
+  if (header.size() <= kScheme.size()) return {};
+  for (std::size_t i = 0; i < kScheme.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(header[i])) != kScheme[i]) return {};
+  header.remove_prefix(kScheme.size());
+  while (!header.empty() && header.front() == ' ') header.remove_prefix(1);
+  while (!header.empty() && header.back() == ' ') header.remove_suffix(1);
+  return std::string(header);
+}
+
+HttpResponse unauthorized(bool token_sent) {
+  HttpResponse r = problem_response(401, "unauthorized", "Unauthorized",
+                                    token_sent ? "the API key is not valid"
+                                               : "this server needs an API key: send Authorization: Bearer <key>");
+  r.headers.emplace_back("WWW-Authenticate",
+                         token_sent ? "Bearer realm=\"vigil\", error=\"invalid_token\"" : "Bearer realm=\"vigil\"");
+  return r;
+}
+
 // The checks that need only the request line and headers.
 std::optional<HttpResponse> check_head(const Match& m, const std::string& method, const std::string& path,
                                        const std::string& content_type) {
@@ -312,6 +350,13 @@ HttpResponse Router::plan_status_response(const std::optional<PlanRecord>& recor
   return r;
 }
 
+bool Router::visible(const std::string& id, const std::optional<std::string>& owner) const {
+  if (!plausible_id(id)) return false;
+  if (!owner) return true;
+  const std::optional<std::string> o = plans_.owner(id);
+  return o && *o == *owner;
+}
+
 Routed Router::route(HttpRequest request) const {
   Routed out;
   try {
@@ -324,6 +369,18 @@ Routed Router::route(HttpRequest request) const {
     }
     const std::string& method = request.method;
 
+    // With API keys, every /v1 request names its owner.
+    std::optional<std::string> owner;
+    if (options_.api_keys && !options_.api_keys->empty() && m.route.starts_with("/v1/")) {
+      const std::string token = bearer_token(request.authorization);
+      auto it = token.empty() ? options_.api_keys->end() : options_.api_keys->find(token);
+      if (it == options_.api_keys->end()) {
+        out.action = unauthorized(!request.authorization.empty());
+        return out;
+      }
+      owner = it->second;
+    }
+
     if (m.route == "/v1/simulations") {
       out.action = DeferredWork{[body = std::move(request.body)] {
         return guarded([&] { return json_response(200, api::run_simulation(api::parse_json_text(body))); });
@@ -332,12 +389,19 @@ Routed Router::route(HttpRequest request) const {
     }
 
     if (m.route == "/v1/plans" && method == "POST") {
+      if (request.idempotency_key && !valid_idempotency_key(*request.idempotency_key)) {
+        out.action = header_problem("Idempotency-Key", "must be 1 to 255 visible ASCII characters");
+        return out;
+      }
       PlanService* plans = &plans_;
-      out.action = DeferredWork{[plans, body = std::move(request.body)] {
+      out.action = DeferredWork{[plans, body = std::move(request.body), key = std::move(request.idempotency_key),
+                                 owner = owner.value_or("")] {
         return guarded([&] {
-          const PlanRecord record = plans->submit(api::parse_json_text(body));
+          bool replayed = false;
+          const PlanRecord record = plans->submit(api::parse_json_text(body), key, &replayed, owner);
           HttpResponse r = json_response(202, created_document(record));
           r.headers.emplace_back("Location", "/v1/plans/" + record.id);
+          if (replayed) r.headers.emplace_back("Idempotent-Replayed", "true");
           return r;
         });
       }};
@@ -368,7 +432,7 @@ Routed Router::route(HttpRequest request) const {
       if (auto it = t.query.find("cursor"); it != t.query.end()) cursor = it->second;
       PlanPage page;
       try {
-        page = plans_.list(status, limit, cursor);
+        page = plans_.list(status, limit, cursor, owner);
       } catch (const std::invalid_argument&) {
         out.action = parameter_problem("cursor", "is not a cursor this service returned (use next_cursor as given)");
         return out;
@@ -381,7 +445,7 @@ Routed Router::route(HttpRequest request) const {
     }
 
     if (m.route == "/v1/plans/{id}" && method == "DELETE") {
-      if (!plausible_id(m.id)) {
+      if (!visible(m.id, owner)) {
         out.action = not_found_plan(m.id);
         return out;
       }
@@ -417,7 +481,7 @@ Routed Router::route(HttpRequest request) const {
         }
         wait = std::chrono::milliseconds(static_cast<long long>(std::llround(*s * 1000.0)));
       }
-      const auto record = plausible_id(m.id) ? plans_.get(m.id) : std::nullopt;
+      const auto record = visible(m.id, owner) ? plans_.get(m.id) : std::nullopt;
       if (!record) {
         out.action = not_found_plan(m.id);
       } else if (wait.count() > 0 && !is_finished(record->status)) {
@@ -429,7 +493,7 @@ Routed Router::route(HttpRequest request) const {
     }
 
     if (m.route == "/v1/plans/{id}/result") {
-      if (!plausible_id(m.id)) {
+      if (!visible(m.id, owner)) {
         out.action = not_found_plan(m.id);
         return out;
       }
@@ -454,7 +518,7 @@ Routed Router::route(HttpRequest request) const {
     }
 
     if (m.route == "/v1/plans/{id}/events") {
-      if (plausible_id(m.id) && plans_.get(m.id)) out.action = EventStream{m.id};
+      if (visible(m.id, owner) && plans_.get(m.id)) out.action = EventStream{m.id};
       else out.action = not_found_plan(m.id);
       return out;
     }

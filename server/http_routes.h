@@ -9,9 +9,11 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -28,6 +30,8 @@ struct HttpRequest {
   std::string method;        // "GET", "POST", ... as sent
   std::string target;        // origin-form: "/v1/plans?status=queued"
   std::string content_type;  // the Content-Type header, "" when absent
+  std::optional<std::string> idempotency_key;  // the Idempotency-Key header, when sent
+  std::string authorization;                   // the Authorization header, "" when absent
   bool has_body = false;     // Content-Length > 0 or chunked
   std::string body;
 };
@@ -66,6 +70,9 @@ struct Routed {
 struct RouterOptions {
   std::chrono::seconds max_wait{30};  // the largest ?wait= a long-poll may ask for
   std::chrono::seconds retry_after{1};  // Retry-After on unfinished plans
+  // API key -> owner; when non-empty, /v1 requests need `Authorization: Bearer <key>` and see only
+  // their owner's plans (others' are 404).
+  std::shared_ptr<const std::unordered_map<std::string, std::string>> api_keys;
 };
 
 class Router {
@@ -90,6 +97,9 @@ class Router {
   PlanService& plans() const { return plans_; }
 
  private:
+  // Whether `owner` (nullopt: authentication is off) may see plan `id`.
+  bool visible(const std::string& id, const std::optional<std::string>& owner) const;
+
   PlanService& plans_;
   HttpMetrics& metrics_;
   RouterOptions options_;

@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <unordered_map>
 
 namespace vigil::server {
 
@@ -32,6 +33,9 @@ struct HttpServerOptions {
   std::chrono::milliseconds sse_heartbeat{15000};  // comment lines on idle event streams
   std::chrono::seconds max_wait{30};               // the largest ?wait= of a long-poll
   bool handle_signals = true;                      // SIGINT and SIGTERM call stop()
+  // API key -> owner name. When non-empty, every /v1 request needs `Authorization: Bearer <key>`
+  // (401 otherwise) and sees only the plans submitted with a key of the same owner.
+  std::shared_ptr<const std::unordered_map<std::string, std::string>> api_keys;
 };
 
 class HttpServer {

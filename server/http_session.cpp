@@ -179,6 +179,8 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
     request.method = method_;
     request.target = target_;
     request.content_type = std::string(req[http::field::content_type]);
+    if (auto key = req.find("Idempotency-Key"); key != req.end()) request.idempotency_key = std::string(key->value());
+    request.authorization = std::string(req[http::field::authorization]);
     request.has_body = !req.body().empty() || req.chunked();
     request.body = std::move(req.body());
     parser_.reset();

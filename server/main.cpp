@@ -1,6 +1,7 @@
 // The `vigil` command line: one subcommand per operation of the API, reading JSON and writing JSON,
 // so that scripts get exactly what the HTTP server answers, and `vigil serve`, the HTTP server.
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -13,6 +14,7 @@
 #include <string>
 #include <system_error>
 #include <thread>
+#include <unordered_map>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -27,6 +29,7 @@
 #include "server/http_server.h"
 #include "server/plan_service.h"
 #include "server/reproduce.h"
+#include "server/sqlite_plan_store.h"
 
 namespace {
 
@@ -105,7 +108,58 @@ struct ServeOptions {
   double request_timeout_seconds = 30.0;
   double heartbeat_seconds = 15.0;
   std::string log_level = "info";
+  std::string data_dir = "./vigil-data";
+  std::string retention = "7d";
+  bool memory = false;  // the in-memory store: nothing survives a restart
+  std::string api_keys_file;  // "": no authentication
 };
+
+// --api-keys FILE: one key per line, optionally followed by whitespace and a name (the owner of the
+// plans submitted with it; keys sharing a name share plans). Without a name the key is its own
+// owner. Blank lines and lines starting with # are skipped. Throws std::runtime_error naming the
+// file and line for anything else.
+std::unordered_map<std::string, std::string> load_api_keys(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read the API keys file " + path + ": " + std::strerror(errno));
+  std::unordered_map<std::string, std::string> keys;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream fields(line);
+    std::string key, name;
+    if (!(fields >> key) || key[0] == '#') continue;
+    std::getline(fields >> std::ws, name);
+    while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back()))) name.pop_back();
+    for (char c : key)
+      if (c < 0x21 || c > 0x7e)
+        throw std::runtime_error(path + ":" + std::to_string(n) + ": an API key must be visible ASCII");
+    if (!keys.emplace(key, name.empty() ? key : name).second)
+      throw std::runtime_error(path + ":" + std::to_string(n) + ": duplicate API key");
+  }
+  if (in.bad()) throw std::runtime_error("cannot read the API keys file " + path + ": " + std::strerror(errno));
+  if (keys.empty()) throw std::runtime_error("the API keys file " + path + " holds no keys");
+  return keys;
+}
+
+// "7d", "12h", "30m", "90s" or plain seconds; 0 keeps finished plans forever.
+std::chrono::seconds parse_duration(const std::string& text) {
+  std::size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    throw CLI::ValidationError("--retention", "not a duration: " + text + " (e.g. 7d, 12h, 30m, 90s)");
+  }
+  const std::string unit = text.substr(used);
+  double scale = 0;
+  if (unit.empty() || unit == "s") scale = 1;
+  else if (unit == "m") scale = 60;
+  else if (unit == "h") scale = 3600;
+  else if (unit == "d") scale = 86400;
+  if (scale == 0 || !(value >= 0) || value * scale > 1e12)
+    throw CLI::ValidationError("--retention", "not a duration: " + text + " (e.g. 7d, 12h, 30m, 90s)");
+  return std::chrono::seconds(static_cast<long long>(value * scale));
+}
 
 int hardware_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
@@ -127,6 +181,28 @@ int run_serve(ServeOptions options) {
   http.request_timeout = std::chrono::milliseconds(static_cast<long long>(options.request_timeout_seconds * 1000.0));
   http.sse_heartbeat = std::chrono::milliseconds(static_cast<long long>(options.heartbeat_seconds * 1000.0));
 
+  if (!options.api_keys_file.empty()) {
+    try {
+      http.api_keys = std::make_shared<const std::unordered_map<std::string, std::string>>(
+          load_api_keys(options.api_keys_file));
+    } catch (const std::exception& e) {
+      spdlog::critical("cannot start: {}", e.what());
+      return 1;
+    }
+  }
+  std::string store_description = "memory";
+  if (!options.memory) {
+    try {
+      const std::chrono::seconds retention = parse_duration(options.retention);
+      auto store = std::make_shared<vigil::server::SqlitePlanStore>(options.data_dir, retention);
+      store_description = store->path().string();
+      plan_options.store = std::move(store);
+    } catch (const std::exception& e) {
+      spdlog::critical("cannot start: {}", e.what());
+      return 1;
+    }
+  }
+
   vigil::server::PlanService plans(plan_options);
   std::unique_ptr<vigil::server::HttpServer> server;
   try {
@@ -136,9 +212,10 @@ int run_serve(ServeOptions options) {
     return 1;
   }
   spdlog::info("vigil {} listening on {} (workers={} queue_limit={} io_threads={} request_threads={} "
-               "body_limit={} request_timeout_s={})",
+               "body_limit={} request_timeout_s={} store={} retention={} api_keys={})",
                kVersion, server->url(), workers, plan_options.queue_limit, http.io_threads, http.request_threads,
-               http.body_limit, options.request_timeout_seconds);
+               http.body_limit, options.request_timeout_seconds, store_description,
+               options.memory ? "-" : options.retention, http.api_keys ? http.api_keys->size() : 0);
   server->run();
   spdlog::info("HTTP server stopped; stopping the plan service (grace 10 s)");
   const auto t0 = std::chrono::steady_clock::now();
@@ -236,6 +313,34 @@ int main(int argc, char** argv) {
   serve->add_option("--log-level", serve_options.log_level, "trace, debug, info, warn, error, critical or off")
       ->capture_default_str()
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  serve->add_option("--data-dir", serve_options.data_dir,
+                    "directory of the plan store (plans.sqlite3, created if missing)")
+      ->capture_default_str();
+  serve->add_option("--retention", serve_options.retention,
+                    "how long finished plans stay readable: 7d, 12h, 30m, 90s or seconds; 0 forever")
+      ->capture_default_str()
+      ->check([](const std::string& v) {
+        try {
+          parse_duration(v);
+          return std::string();
+        } catch (const CLI::ValidationError&) {
+          return "not a duration: " + v + " (e.g. 7d, 12h, 30m, 90s)";
+        }
+      });
+  serve->add_option("--api-keys", serve_options.api_keys_file,
+                    "file of API keys, one per line (\"KEY [NAME]\"): /v1 then needs Authorization: Bearer KEY "
+                    "and each key sees only its own plans")
+      ->type_name("FILE");
+  serve->add_flag("--memory", serve_options.memory,
+                  "keep plans in memory only (lost on restart) instead of in --data-dir");
+  // Every flag of `vigil serve` may also come from VIGIL_<FLAG> (flags win).
+  for (CLI::Option* opt : serve->get_options()) {
+    const std::string name = opt->get_single_name();
+    if (name.empty() || name == "help") continue;
+    std::string env = "VIGIL_";
+    for (char c : name) env += c == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    opt->envname(env);
+  }
   serve_options.http.request_threads = 0;
 
   CLI11_PARSE(app, argc, argv);

@@ -66,6 +66,11 @@ ServiceUnavailable::ServiceUnavailable()
     : api::ProblemError("https://vigil.dev/problems/service-unavailable", "Service unavailable", 503,
                         {{"", "the service is shutting down and accepts no new plans"}}) {}
 
+IdempotencyKeyReused::IdempotencyKeyReused(const std::string& plan_id)
+    : api::ProblemError("https://vigil.dev/problems/idempotency-key-reused", "Idempotency-Key reused", 422,
+                        {{"", "this Idempotency-Key was used for plan " + plan_id +
+                                  " with a different request body; use a new key for a new plan"}}) {}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -492,11 +497,22 @@ PlanService::~PlanService() {
   if (s->notifier.joinable()) s->notifier.join();
 }
 
-PlanRecord PlanService::submit(const json& request) {
+PlanRecord PlanService::submit(const json& request, const std::optional<std::string>& idempotency_key,
+                               bool* replayed, const std::string& owner) {
+  if (replayed) *replayed = false;
   // Validation first, off the lock: an invalid request never becomes a record.
   auto prepared = std::make_shared<const api::PreparedPlan>(api::prepare_optimization(request));
   auto& s = impl_->state;
   std::lock_guard<std::mutex> lock(s->mu);
+  if (idempotency_key) {
+    // Under the lock, so that concurrent retries with one key make one plan.
+    if (std::optional<StoredPlan> earlier = s->store->find_by_idempotency_key(owner, *idempotency_key)) {
+      if (earlier->request != request) throw IdempotencyKeyReused(earlier->record.id);
+      if (replayed) *replayed = true;
+      auto live = s->live.find(earlier->record.id);
+      return live != s->live.end() ? live->second->record : earlier->record;
+    }
+  }
   if (!s->accepting) throw ServiceUnavailable();
   if (s->queued >= s->options.queue_limit) throw QueueFull(s->retry_after());
 
@@ -509,7 +525,7 @@ PlanRecord PlanService::submit(const json& request) {
   for (int i = 0; i < prepared->worker_count(); ++i) r.workers.push_back(fresh_progress(prepared->worker_id(i)));
   r.created_at = unix_now();
   r.version = 1;
-  s->store->insert(r, request);
+  s->store->insert(r, request, idempotency_key, owner);
   s->enqueue(r, std::move(prepared));
   return r;
 }
@@ -556,11 +572,14 @@ CancelResult PlanService::cancel(const std::string& id, PlanRecord* record) {
   return CancelResult::kCancelled;
 }
 
-PlanPage PlanService::list(std::optional<PlanStatus> status, std::size_t limit, const std::string& cursor) const {
+PlanPage PlanService::list(std::optional<PlanStatus> status, std::size_t limit, const std::string& cursor,
+                           const std::optional<std::string>& owner) const {
   std::optional<PlanKey> after;
   if (!cursor.empty()) after = decode_cursor(cursor);
-  return impl_->state->store->list(status, std::clamp<std::size_t>(limit, 1, 1000), after);
+  return impl_->state->store->list(status, std::clamp<std::size_t>(limit, 1, 1000), after, owner);
 }
+
+std::optional<std::string> PlanService::owner(const std::string& id) const { return impl_->state->store->owner(id); }
 
 std::unique_ptr<PlanService::Watch> PlanService::watch(const std::string& id, std::uint64_t seen_version,
                                                        std::function<void(std::optional<PlanRecord>)> notify) {

@@ -86,6 +86,11 @@ struct ServiceUnavailable : api::ProblemError {
   ServiceUnavailable();
 };
 
+// submit() with an Idempotency-Key already used for a different request (HTTP 422).
+struct IdempotencyKeyReused : api::ProblemError {
+  explicit IdempotencyKeyReused(const std::string& plan_id);
+};
+
 enum class CancelResult { kCancelled, kAlreadyFinished, kNotFound };
 
 struct PlanPage {
@@ -111,7 +116,16 @@ class PlanService {
   // Validates the plan request (throws api::ProblemError: InvalidRequest 422 naming each field)
   // and queues it. Throws QueueFull when the queue holds queue_limit plans, ServiceUnavailable
   // after stop(). Invalid or refused requests leave no record.
-  PlanRecord submit(const nlohmann::json& request);
+  //
+  // With an idempotency_key (the Idempotency-Key header): when a stored plan was submitted with the
+  // same key and an equal request, that plan's current record is returned (and *replayed set)
+  // instead of queueing another; with a different request, throws IdempotencyKeyReused (422).
+  // Keys live as long as their plans (in a durable store, across restarts).
+  // `owner` (the API key's name, "" without keys) is stored with the plan; keys are per owner.
+  PlanRecord submit(const nlohmann::json& request, const std::optional<std::string>& idempotency_key = std::nullopt,
+                    bool* replayed = nullptr, const std::string& owner = "");
+  // The owner a plan was submitted by; nullopt for an unknown plan.
+  std::optional<std::string> owner(const std::string& id) const;
 
   std::optional<PlanRecord> get(const std::string& id) const;
   // The plan JSON (api::run_optimization's document) of a succeeded plan; nullopt otherwise.
@@ -125,8 +139,9 @@ class PlanService {
   // limit in 1..1000 (clamped); cursor "" for the first page, else a previous page's next_cursor
   // (opaque; next_cursor is absent on the last page). Throws std::invalid_argument for a
   // malformed cursor.
-  PlanPage list(std::optional<PlanStatus> status, std::size_t limit,
-                const std::string& cursor) const;
+  // With `owner`, only the plans that owner submitted.
+  PlanPage list(std::optional<PlanStatus> status, std::size_t limit, const std::string& cursor,
+                const std::optional<std::string>& owner = std::nullopt) const;
 
   // Calls `notify` once, from some internal thread, as soon as the record's version is greater
   // than `seen_version` (at once if it already is), or with nullopt if the plan is unknown. The

@@ -34,11 +34,17 @@ PlanKey decode_cursor(const std::string& cursor) {
   return {static_cast<std::int64_t>(us), cursor.substr(16)};
 }
 
-void InMemoryPlanStore::insert(const PlanRecord& record, const nlohmann::json& request) {
+void InMemoryPlanStore::insert(const PlanRecord& record, const nlohmann::json& request,
+                               const std::optional<std::string>& idempotency_key, const std::string& owner) {
   std::lock_guard<std::mutex> lock(mutex_);
-  auto [it, inserted] = plans_.try_emplace(record.id, Entry{record, request, std::nullopt});
+  const std::string scoped_key = idempotency_key ? owner + '\n' + *idempotency_key : std::string();
+  if (idempotency_key && by_key_.count(scoped_key))
+    throw std::logic_error("Idempotency-Key " + *idempotency_key + " is already stored");
+  auto [it, inserted] =
+      plans_.try_emplace(record.id, Entry{record, request, std::nullopt, idempotency_key, owner});
   if (!inserted) throw std::logic_error("plan " + record.id + " is already stored");
   order_.insert(plan_key(record));
+  if (idempotency_key) by_key_[scoped_key] = record.id;
 }
 
 void InMemoryPlanStore::update(const PlanRecord& record) {
@@ -59,6 +65,7 @@ void InMemoryPlanStore::finish(const PlanRecord& record, std::optional<nlohmann:
     auto old = plans_.find(finished_.front());
     if (old != plans_.end()) {
       order_.erase(plan_key(old->second.record));
+      if (old->second.idempotency_key) by_key_.erase(old->second.owner + '\n' + *old->second.idempotency_key);
       plans_.erase(old);
     }
     finished_.pop_front();
@@ -80,13 +87,15 @@ std::optional<nlohmann::json> InMemoryPlanStore::result(const std::string& id) c
 }
 
 PlanPage InMemoryPlanStore::list(std::optional<PlanStatus> status, std::size_t limit,
-                                 const std::optional<PlanKey>& after) const {
+                                 const std::optional<PlanKey>& after, const std::optional<std::string>& owner) const {
   PlanPage page;
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = after ? order_.upper_bound(*after) : order_.begin();  // strictly older than `after`
   for (; it != order_.end(); ++it) {
-    const PlanRecord& r = plans_.at(it->id).record;
+    const Entry& e = plans_.at(it->id);
+    const PlanRecord& r = e.record;
     if (status && r.status != *status) continue;
+    if (owner && e.owner != *owner) continue;
     if (page.items.size() == limit) {
       page.next_cursor = encode_cursor(plan_key(page.items.back()));
       break;
@@ -104,6 +113,22 @@ std::vector<StoredPlan> InMemoryPlanStore::unfinished() const {
     if (!is_finished(e.record.status)) out.push_back({e.record, e.request});
   }
   return out;
+}
+
+std::optional<std::string> InMemoryPlanStore::owner(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = plans_.find(id);
+  if (it == plans_.end()) return std::nullopt;
+  return it->second.owner;
+}
+
+std::optional<StoredPlan> InMemoryPlanStore::find_by_idempotency_key(const std::string& owner,
+                                                                     const std::string& key) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto k = by_key_.find(owner + '\n' + key);
+  if (k == by_key_.end()) return std::nullopt;
+  const Entry& e = plans_.at(k->second);
+  return StoredPlan{e.record, e.request};
 }
 
 std::size_t InMemoryPlanStore::size() const {

@@ -50,8 +50,11 @@ class PlanStore {
   // of recording them as cancelled.
   virtual bool durable() const = 0;
 
-  // A newly accepted plan (status queued).
-  virtual void insert(const PlanRecord& record, const nlohmann::json& request) = 0;
+  // A newly accepted plan (status queued), with the Idempotency-Key it was submitted with, if any
+  // (unique among one owner's stored plans), and its owner (the API key's name; "" without keys).
+  virtual void insert(const PlanRecord& record, const nlohmann::json& request,
+                      const std::optional<std::string>& idempotency_key = std::nullopt,
+                      const std::string& owner = "") = 0;
   // A new version of a known, unfinished record (started, progress, re-queued). Called at most
   // about ten times a second per running plan.
   virtual void update(const PlanRecord& record) = 0;
@@ -62,10 +65,16 @@ class PlanStore {
   virtual std::optional<nlohmann::json> result(const std::string& id) const = 0;
   // Newest first, optionally only those with `status`; at most `limit` records older than `after`
   // (the last record of the previous page), with next_cursor set when more follow.
-  virtual PlanPage list(std::optional<PlanStatus> status, std::size_t limit,
-                        const std::optional<PlanKey>& after) const = 0;
+  // With `owner`, only that owner's plans.
+  virtual PlanPage list(std::optional<PlanStatus> status, std::size_t limit, const std::optional<PlanKey>& after,
+                        const std::optional<std::string>& owner = std::nullopt) const = 0;
   // Queued and running plans with their requests, oldest first: what a restart must plan again.
   virtual std::vector<StoredPlan> unfinished() const = 0;
+  // The stored plan `owner` submitted with this Idempotency-Key, if any.
+  virtual std::optional<StoredPlan> find_by_idempotency_key(const std::string& owner,
+                                                            const std::string& key) const = 0;
+  // The owner a plan was inserted with; nullopt for an unknown plan.
+  virtual std::optional<std::string> owner(const std::string& id) const = 0;
 };
 
 // Records in memory: not durable. Keeps at most `retained_plans` finished plans, evicting the
@@ -75,14 +84,18 @@ class InMemoryPlanStore : public PlanStore {
   explicit InMemoryPlanStore(std::size_t retained_plans = 10000) : retained_(retained_plans) {}
 
   bool durable() const override { return false; }
-  void insert(const PlanRecord& record, const nlohmann::json& request) override;
+  void insert(const PlanRecord& record, const nlohmann::json& request,
+              const std::optional<std::string>& idempotency_key = std::nullopt,
+              const std::string& owner = "") override;
   void update(const PlanRecord& record) override;
   void finish(const PlanRecord& record, std::optional<nlohmann::json> result) override;
   std::optional<PlanRecord> get(const std::string& id) const override;
   std::optional<nlohmann::json> result(const std::string& id) const override;
-  PlanPage list(std::optional<PlanStatus> status, std::size_t limit,
-                const std::optional<PlanKey>& after) const override;
+  PlanPage list(std::optional<PlanStatus> status, std::size_t limit, const std::optional<PlanKey>& after,
+                const std::optional<std::string>& owner = std::nullopt) const override;
   std::vector<StoredPlan> unfinished() const override;
+  std::optional<StoredPlan> find_by_idempotency_key(const std::string& owner, const std::string& key) const override;
+  std::optional<std::string> owner(const std::string& id) const override;
 
   std::size_t size() const;
 
@@ -91,12 +104,15 @@ class InMemoryPlanStore : public PlanStore {
     PlanRecord record;
     nlohmann::json request;
     std::optional<nlohmann::json> result;
+    std::optional<std::string> idempotency_key;
+    std::string owner;
   };
   mutable std::mutex mutex_;
   std::size_t retained_;
   std::unordered_map<std::string, Entry> plans_;
   std::set<PlanKey, std::greater<>> order_;  // newest first
   std::deque<std::string> finished_;                      // in finishing order, for eviction
+  std::unordered_map<std::string, std::string> by_key_;   // owner '\n' Idempotency-Key -> id
 };
 
 }  // namespace vigil::server

@@ -19,6 +19,15 @@ endif()
 add_test(NAME http_integration
          COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/http_integration_test.py --binary $<TARGET_FILE:vigil>)
 set_tests_properties(http_integration PROPERTIES TIMEOUT 300)
+# The durable plan store under faults: kill -9 and restart, an unwritable or corrupt data dir.
+add_test(NAME http_faults
+         COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/http_faults_test.py --binary $<TARGET_FILE:vigil>)
+set_tests_properties(http_faults PROPERTIES TIMEOUT 300)
 # openapi.yaml passes a real linter (skipped, exit 77, without npx).
 add_test(NAME openapi_lint COMMAND ${CMAKE_SOURCE_DIR}/scripts/lint-openapi)
 set_tests_properties(openapi_lint PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+# The container image end to end (scripts/container-test: podman-setup if needed, podman build of
+# docker/Dockerfile, run, a plan over HTTP, SIGTERM); skipped, exit 77, only when podman cannot run.
+# RUN_SERIAL: its build compiles vigil again and would slow the timing-sensitive tests beside it.
+add_test(NAME container COMMAND ${CMAKE_SOURCE_DIR}/scripts/container-test)
+set_tests_properties(container PROPERTIES LABELS container SKIP_RETURN_CODE 77 TIMEOUT 3600 RUN_SERIAL TRUE)

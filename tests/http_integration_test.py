@@ -99,12 +99,15 @@ class Response:
 
 
 class Server:
-    """`vigil serve --port 0 ARGS` with its log collected; stop() sends SIGTERM."""
+    """`vigil serve --port 0 ARGS` with its log collected; stop() sends SIGTERM. Without --data-dir
+    in ARGS the server keeps its plans in memory (--memory), so that every test starts empty."""
 
-    def __init__(self, *args):
+    def __init__(self, *args, env=None):
+        if "--data-dir" not in args and "--memory" not in args:
+            args = ("--memory", *args)
         self.args = [BINARY, "serve", "--port", "0", *args]
         self.proc = subprocess.Popen(self.args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.PIPE, text=True, errors="replace")
+                                     stderr=subprocess.PIPE, text=True, errors="replace", env=env)
         self.lines = []
         self.lines_lock = threading.Lock()
         self.port = None
@@ -768,6 +771,129 @@ class QueueFullTest(ServerTest):
         third = self.submit(SMALL_PLAN)
         for plan_id in (first, third):
             self.server.request("DELETE", "/v1/plans/" + plan_id)
+
+
+class IdempotencyTest(ServerTest):
+    def test_same_key_same_body_replays(self):
+        key = {"Idempotency-Key": "retry-1"}
+        first = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=key)
+        self.assertEqual(first.status, 202, first.body)
+        plan_id = first.json()["id"]
+        self.assertIsNone(first.header("Idempotent-Replayed"))
+        # The body re-serialised differently is still the same request.
+        again = self.server.request("POST", "/v1/plans", json.dumps(SMALL_PLAN, indent=2).encode(),
+                                    headers=dict(key, **{"Content-Type": "application/json"}))
+        self.assertEqual(again.status, 202, again.body)
+        check_schema(self, again.json(), "PlanCreated")
+        self.assertEqual(again.json()["id"], plan_id)
+        self.assertEqual(again.header("Location"), "/v1/plans/" + plan_id)
+        self.assertEqual(again.header("Idempotent-Replayed"), "true")
+        self.wait_for(plan_id, ("succeeded",))
+        after = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=key)
+        self.assertEqual(after.status, 202)
+        self.assertEqual(after.json()["id"], plan_id)
+        self.assertEqual(after.json()["status"], "succeeded")
+        page = self.server.request("GET", "/v1/plans").json()
+        self.assertEqual([p["id"] for p in page["items"]], [plan_id])
+        # Without a key, or with another, a new plan.
+        self.assertNotEqual(self.submit(SMALL_PLAN), plan_id)
+        other = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers={"Idempotency-Key": "retry-2"})
+        self.assertNotEqual(other.json()["id"], plan_id)
+
+    def test_same_key_different_body_is_422(self):
+        key = {"Idempotency-Key": "k-422"}
+        first = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=key)
+        self.assertEqual(first.status, 202)
+        r = self.server.request("POST", "/v1/plans", plan_request(days=3), headers=key)
+        doc = self.assert_problem(r, 422)
+        self.assertTrue(doc["type"].endswith("idempotency-key-reused"), doc)
+        self.assertIn(first.json()["id"], doc["detail"])
+
+    def test_bad_key_is_400(self):
+        r = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers={"Idempotency-Key": "x" * 256})
+        self.assert_problem(r, 400, parameter="Idempotency-Key")
+
+
+class ApiKeysTest(ServerTest):
+    def setUp(self):
+        import tempfile
+        self.keys_dir = tempfile.mkdtemp(prefix="vigil-keys-")
+        self.keys_file = os.path.join(self.keys_dir, "keys")
+        with open(self.keys_file, "w") as f:
+            f.write("# API keys\nkey-alice alice\n\nkey-bob   bob\nkey-alice-2 alice\nkey-anon\n")
+        self.server_args = ("--api-keys", self.keys_file)
+        super().setUp()
+
+    def tearDown(self):
+        super().tearDown()
+        import shutil
+        shutil.rmtree(self.keys_dir, ignore_errors=True)
+
+    def as_(self, key):
+        return {"Authorization": "Bearer " + key}
+
+    def test_requests_without_a_valid_key_are_401(self):
+        for method, path, body in (("GET", "/v1/plans", None), ("POST", "/v1/plans", SMALL_PLAN),
+                                   ("GET", "/v1/plans/" + "0" * 32, None),
+                                   ("POST", "/v1/simulations", SIMULATION)):
+            for headers in ({}, self.as_("wrong"), {"Authorization": "Basic a2V5LWFsaWNlOg=="}):
+                r = self.server.request(method, path, body, headers=headers)
+                self.assert_problem(r, 401)
+                self.assertTrue(r.header("WWW-Authenticate").startswith("Bearer"), r.headers)
+        # Operations endpoints stay open.
+        self.assertEqual(self.server.request("GET", "/healthz").status, 200)
+        self.assertEqual(self.server.request("GET", "/metrics").status, 200)
+        r = self.server.request("POST", "/v1/simulations", SIMULATION, headers=self.as_("key-anon"))
+        self.assertEqual(r.status, 200, r.body)
+
+    def test_a_key_sees_only_its_own_plans(self):
+        r = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=self.as_("key-alice"))
+        self.assertEqual(r.status, 202, r.body)
+        alice = r.json()["id"]
+        r = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=self.as_("key-bob"))
+        bob = r.json()["id"]
+        for path in ("", "/result", "/events"):
+            r = self.server.request("GET", "/v1/plans/" + alice + path, headers=self.as_("key-bob"))
+            self.assert_problem(r, 404)
+        r = self.server.request("DELETE", "/v1/plans/" + alice, headers=self.as_("key-bob"))
+        self.assert_problem(r, 404)
+        # Another key with the same name is the same owner.
+        for key in ("key-alice", "key-alice-2"):
+            deadline = time.monotonic() + 30
+            while True:
+                r = self.server.request("GET", "/v1/plans/%s?wait=1" % alice, headers=self.as_(key))
+                self.assertEqual(r.status, 200, r.body)
+                if r.json()["status"] == "succeeded":
+                    break
+                self.assertLess(time.monotonic(), deadline)
+            self.assertEqual(self.server.request("GET", "/v1/plans/%s/result" % alice,
+                                                 headers=self.as_(key)).status, 200)
+        listed = self.server.request("GET", "/v1/plans", headers=self.as_("key-alice")).json()
+        self.assertEqual([p["id"] for p in listed["items"]], [alice])
+        listed = self.server.request("GET", "/v1/plans", headers=self.as_("key-bob")).json()
+        self.assertEqual([p["id"] for p in listed["items"]], [bob])
+        self.assertEqual(self.server.request("GET", "/v1/plans", headers=self.as_("key-anon")).json()["items"], [])
+        # Idempotency keys are per owner.
+        key = {"Idempotency-Key": "shared"}
+        a = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=dict(self.as_("key-alice"), **key))
+        b = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=dict(self.as_("key-bob"), **key))
+        self.assertEqual((a.status, b.status), (202, 202))
+        self.assertNotEqual(a.json()["id"], b.json()["id"])
+
+    def test_bad_keys_file_fails_start(self):
+        for content, message in (("", "no keys"), ("k1 a\nk1 b\n", "duplicate")):
+            with open(self.keys_file, "w") as f:
+                f.write(content)
+            p = subprocess.run([BINARY, "serve", "--memory", "--port", "0", "--api-keys", self.keys_file],
+                               stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               text=True, timeout=15)
+            self.assertNotEqual(p.returncode, 0)
+            self.assertIn(message, p.stderr)
+        p = subprocess.run([BINARY, "serve", "--memory", "--port", "0", "--api-keys", self.keys_file + ".missing"],
+                           stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                           text=True, timeout=15)
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("cannot read the API keys file", p.stderr)
 
 
 class ShutdownTest(unittest.TestCase):
