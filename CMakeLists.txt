@@ -59,6 +59,19 @@ add_custom_command(
   DEPENDS ${CMAKE_SOURCE_DIR}/openapi.yaml ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
   COMMENT "Embedding openapi.yaml")
 target_sources(vigil_server PRIVATE ${VIGIL_OPENAPI_CPP})
+# GET / serves the web page in web/ (server/web_assets.cpp), each file embedded the same way as
+# `std::string_view vigil::server::web::web_<name>()` (index.html -> web_index_html).
+foreach(web_file index.html app.js app.css favicon.svg)
+  string(MAKE_C_IDENTIFIER "web_${web_file}" web_function)
+  set(web_cpp ${CMAKE_BINARY_DIR}/generated/${web_function}.cpp)
+  add_custom_command(
+    OUTPUT ${web_cpp}
+    COMMAND ${CMAKE_COMMAND} -DINPUT=${CMAKE_SOURCE_DIR}/web/${web_file} -DOUTPUT=${web_cpp}
+            -DNAMESPACE=vigil::server::web -DFUNCTION=${web_function} -P ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
+    DEPENDS ${CMAKE_SOURCE_DIR}/web/${web_file} ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
+    COMMENT "Embedding web/${web_file}")
+  target_sources(vigil_server PRIVATE ${web_cpp})
+endforeach()
 target_compile_definitions(vigil_server PUBLIC VIGIL_VERSION="${PROJECT_VERSION}")
 add_executable(vigil ${CMAKE_SOURCE_DIR}/server/main.cpp)
 target_link_libraries(vigil PRIVATE vigil_server CLI11::CLI11)
@@ -69,4 +82,15 @@ if(VIGIL_BUILD_TESTS)
 endif()
 if(VIGIL_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+# The libFuzzer harness over request parsing and validation (fuzz/; clang only, built by the asan
+# preset of CMakePresets.json). Its short run is the CTest test fuzz_requests (label fuzz).
+# With it, api/ is compiled with libFuzzer's coverage instrumentation (-fsanitize=fuzzer-no-link),
+# which costs the other programs next to nothing, so the asan preset builds the harness beside the
+# suite and CI needs no build of its own for it.
+option(VIGIL_FUZZ "Build the libFuzzer harness in fuzz/ (clang)" OFF)
+if(VIGIL_FUZZ)
+  target_compile_options(vigil_api PRIVATE -fsanitize=fuzzer-no-link)
+  enable_testing()
+  add_subdirectory(fuzz)
 endif()

@@ -19,14 +19,19 @@ info:
     `Location: /v1/plans/{id}`); CPU workers plan the roster's workers in parallel. Follow a plan by
     polling `GET /v1/plans/{id}` (it carries `Retry-After` while the plan is unfinished, and
     `?wait=SECONDS` long-polls until the plan changes), or by the Server-Sent Events of
-    `GET /v1/plans/{id}/events`; then fetch `GET /v1/plans/{id}/result`. `DELETE /v1/plans/{id}`
-    cancels a queued or running plan. Plan ids are 128 random bits (32 hex digits).
+    `GET /v1/plans/{id}/events`; then fetch `GET /v1/plans/{id}/result`, or one worker's figure
+    (`GET /v1/plans/{id}/workers/{worker}/plot.svg`) or calendar
+    (`GET /v1/plans/{id}/workers/{worker}/schedule.ics`). `DELETE /v1/plans/{id}` cancels a queued
+    or running plan. Plan ids are 128 random bits (32 hex digits). A roster may also be submitted
+    as `text/csv` (`worker,start,end`, settings in the query).
 
     **Errors** are RFC 9457 problem documents (`application/problem+json`, schema `Problem`) whose
     `errors` name each offending field of the request body by an RFC 6901 JSON Pointer (or a query
     parameter by `parameter`). On every path: an unknown path is 404; a method the path does not
-    offer is 405 with an `Allow` header; a request body that is not `application/json` (a
-    `charset` parameter, if any, must be UTF-8) is 415; a body over the server's limit
+    offer is 405 with an `Allow` header; a request body that is not `application/json` (or, for
+    `POST /v1/plans` only, `text/csv`; a `charset` parameter, if any, must be UTF-8) is 415 with
+    `Accept-Post`; an `Accept` header that allows none of an operation's media types is 406 (only
+    `POST /v1/simulations` offers more than one); a body over the server's limit
     (`--body-limit`, default 1 MiB) is 413; request headers over 16 KiB are 431; a request that is
     not valid HTTP/1.1 is 400; a client that does not send its whole request within
     `--request-timeout` (default 30 s) is disconnected. `Expect: 100-continue` is honoured: the
@@ -58,6 +63,12 @@ paths:
         Runs the model on a CPU thread of the server's simulation pool (never on the threads
         serving connections) and answers with the result. The same document as
         `vigil simulate`.
+
+        The answer's media type follows the `Accept` header: `application/json` (the default:
+        no `Accept`, `*/*`, `application/*`, or a tie) or `image/svg+xml`, the simulation's figure
+        (alertness, sleep shaded, the sampled light, the request's shifts, local clock times; the
+        same as `render_simulation_svg`). An `Accept` that allows neither is 406. Errors are
+        problem documents whatever was asked for. Responses carry `Vary: Accept`.
       requestBody:
         required: true
         content:
@@ -74,14 +85,22 @@ paths:
       security: [{}, {bearerAuth: []}]
       responses:
         '200':
-          description: The simulated traces, sleep episodes and summary.
+          description: |
+            The simulated traces, sleep episodes and summary (JSON), or their figure (SVG) when
+            `Accept` prefers `image/svg+xml`.
           headers:
+            Vary:
+              description: '`Accept`: the media type depends on it.'
+              schema: {type: string, const: Accept}
             X-Request-Id: {$ref: '#/components/headers/XRequestId'}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/SimulationResult'}
+            image/svg+xml:
+              schema: {$ref: '#/components/schemas/SvgDocument'}
         '400': {$ref: '#/components/responses/MalformedJson'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '406': {$ref: '#/components/responses/NotAcceptable'}
         '413': {$ref: '#/components/responses/PayloadTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/InvalidRequest'}
@@ -110,8 +129,46 @@ paths:
         original plan (same id, its current status, `Idempotent-Replayed: true`) instead of queueing
         another; the same key with a different body is 422 (`idempotency-key-reused`). Keys are kept
         with their plans, across restarts.
+
+        **CSV rosters.** With `Content-Type: text/csv` the body is a roster as rostering tools
+        export it (RFC 4180; UTF-8, an optional byte-order mark, CRLF/LF/CR line ends, blank lines
+        ignored): a header naming the columns `worker`, `start` and `end` (any order,
+        case-insensitive, other columns ignored), then one row per shift. Times are ISO-8601 with
+        `T` or a space between date and time; with the `timezone` parameter they may omit the
+        offset and are read on that zone's wall clock. The settings come from the query parameters
+        `objective`, `timezone`, `horizon_start` and `horizon_end` (any other parameter is 400);
+        the rest of the request takes its defaults. The horizon defaults to 24 h before the
+        earliest shift until the end of the latest. The roster becomes the equivalent JSON
+        `PlanRequest` (workers in the order of their first row), which is then validated, queued,
+        matched against an `Idempotency-Key` and owned exactly like a JSON body. Errors in the body
+        are 422 whose pointers name places in the CSV: `/csv` (the body as a whole), `/csv/header`,
+        `/csv/line/N` (the record starting on physical line N, the header counted) and
+        `/csv/line/N/worker`, `/csv/line/N/start`, `/csv/line/N/end`; a bad query parameter is 400
+        naming it. In the query, `+` in a time's offset may be written as is or as `%2B`.
       parameters:
         - $ref: '#/components/parameters/IdempotencyKey'
+        - name: objective
+          in: query
+          description: Only with a `text/csv` body (ignored for JSON, which names its own).
+          schema: {type: string, enum: [shift_alertness, cumulative_alertness], default: shift_alertness}
+        - name: timezone
+          in: query
+          description: |
+            Only with a `text/csv` body: the roster's IANA time zone. Its times may then omit the
+            offset, and the plan's times are written in the zone (offsets change at DST switches).
+          schema: {type: string, examples: [Europe/Berlin]}
+        - name: horizon_start
+          in: query
+          description: |
+            Only with a `text/csv` body: the horizon's start (ISO-8601; the offset optional with
+            `timezone`). Default: 24 h before the earliest shift start.
+          schema: {type: string, examples: ['2026-03-27T00:00:00+01:00']}
+        - name: horizon_end
+          in: query
+          description: |
+            Only with a `text/csv` body: the horizon's end (after `horizon_start`; at most 60 days
+            later). Default: the latest shift end.
+          schema: {type: string, examples: ['2026-03-30T08:00:00']}
       requestBody:
         required: true
         content:
@@ -132,6 +189,20 @@ paths:
                         - {start: "2026-03-04T23:00:00+01:00", end: "2026-03-05T07:00:00+01:00"}
                       habitual_light: {'on': "06:00", 'off': "22:00", lux: 150}
                       tau_hours: 24.2
+          text/csv:
+            schema:
+              type: string
+              description: 'A roster: the header `worker,start,end`, then one shift per row.'
+            examples:
+              berlinDst:
+                summary: Two nurses across the spring-forward night (with ?timezone=Europe/Berlin)
+                value: |
+                  worker,start,end
+                  night-nurse,2026-03-27 22:00,2026-03-28 06:00
+                  night-nurse,2026-03-28 22:00,2026-03-29 06:00
+                  night-nurse,2026-03-29 22:00,2026-03-30 06:00
+                  day-nurse,2026-03-28 07:00,2026-03-28 15:00
+                  day-nurse,2026-03-29 07:00,2026-03-29 15:00
       security: [{}, {bearerAuth: []}]
       responses:
         '202':
@@ -153,19 +224,56 @@ paths:
                     id: 3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60
                     status: queued
                     created_at: "2026-03-01T10:00:00+00:00"
-        '400': {$ref: '#/components/responses/MalformedJson'}
-        '401': {$ref: '#/components/responses/Unauthorized'}
-        '413': {$ref: '#/components/responses/PayloadTooLarge'}
-        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
-        '422':
+        '400':
           description: |
-            The plan request is invalid (`invalid-request`, naming each field by JSON Pointer), or
-            its Idempotency-Key was used before with a different body (`idempotency-key-reused`).
+            The JSON body is malformed (`malformed-json`), a query parameter of a CSV roster is
+            invalid (`invalid-parameter`, named by `parameter`), or the Idempotency-Key is not 1 to
+            255 visible ASCII characters (`invalid-header`).
           headers:
             X-Request-Id: {$ref: '#/components/headers/XRequestId'}
           content:
             application/problem+json:
               schema: {$ref: '#/components/schemas/Problem'}
+              examples:
+                timezone:
+                  value:
+                    type: https://vigil.dev/problems/invalid-parameter
+                    title: Invalid query parameter
+                    status: 400
+                    detail: 'timezone: unknown time zone "Mars/Olympus"; expected an IANA name such as Europe/Berlin or America/New_York'
+                    errors:
+                      - {pointer: '', parameter: timezone, detail: 'unknown time zone "Mars/Olympus"; expected an IANA name such as Europe/Berlin or America/New_York'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/PayloadTooLarge'}
+        '415':
+          description: The request body is neither application/json nor text/csv.
+          headers:
+            Accept-Post:
+              description: The media types the server takes here.
+              schema: {type: string, const: 'application/json, text/csv'}
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
+        '422':
+          description: |
+            The plan request is invalid (`invalid-request`, naming each field by JSON Pointer; for a
+            CSV roster by a `/csv/...` pointer into the CSV), or its Idempotency-Key was used before
+            with a different body (`idempotency-key-reused`).
+          headers:
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
+              examples:
+                csvOverlap:
+                  value:
+                    type: https://vigil.dev/problems/invalid-request
+                    title: Invalid request
+                    status: 422
+                    detail: '/csv/line/3: overlaps line 2 (worker w1); a worker''s shifts must not overlap'
+                    errors:
+                      - {pointer: /csv/line/3, detail: 'overlaps line 2 (worker w1); a worker''s shifts must not overlap'}
         '500': {$ref: '#/components/responses/InternalError'}
         '503': {$ref: '#/components/responses/QueueFull'}
     get:
@@ -313,6 +421,75 @@ paths:
             application/problem+json:
               schema: {$ref: '#/components/schemas/Problem'}
         '500': {$ref: '#/components/responses/InternalError'}
+  /v1/plans/{id}/workers/{worker}/plot.svg:
+    parameters:
+      - $ref: '#/components/parameters/PlanId'
+      - $ref: '#/components/parameters/WorkerId'
+      - $ref: '#/components/parameters/XRequestId'
+    get:
+      operationId: getWorkerPlot
+      tags: [plans]
+      summary: One worker's plan as an SVG figure.
+      description: |
+        The figure of a succeeded plan's worker, in the style of the paper's figures: the plan's
+        alertness against the spontaneous baseline's (dashed), sleep shaded green (naps lighter),
+        the plan's light as a red band whose depth is the illuminance, shifts as blue bars, the
+        plan's local clock on the time axis (ticks every 6 h, day labels), the zero line, a legend
+        and a title naming the worker, the objective and the summary. Self-contained SVG 1.1: no
+        scripts, fonts, images or links; every text from the plan is XML-escaped. The same figure
+        as `vigil optimize --svg DIR`.
+      security: [{}, {bearerAuth: []}]
+      responses:
+        '200':
+          description: The figure.
+          headers:
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            image/svg+xml:
+              schema: {$ref: '#/components/schemas/SvgDocument'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/PlanOrWorkerNotFound'}
+        '409': {$ref: '#/components/responses/PlanNotSucceeded'}
+        '500': {$ref: '#/components/responses/InternalError'}
+  /v1/plans/{id}/workers/{worker}/schedule.ics:
+    parameters:
+      - $ref: '#/components/parameters/PlanId'
+      - $ref: '#/components/parameters/WorkerId'
+      - $ref: '#/components/parameters/XRequestId'
+    get:
+      operationId: getWorkerCalendar
+      tags: [plans]
+      summary: One worker's plan as an iCalendar file (RFC 5545).
+      description: |
+        A `VCALENDAR` (`METHOD:PUBLISH`) for importing into calendar apps, with one `VEVENT` per
+        sleep episode (`SUMMARY` "Sleep" or "Nap", `TRANSP:OPAQUE`), per bright-light block (the
+        plan's light at 50 % or more of `max_lux` while awake: "Bright light (N lux)", N the
+        block's mean) and per light-avoidance block (0 lux while awake and off shift: "Avoid
+        light: dim light / blue-blocking glasses"); light blocks under 5 minutes are left out.
+        Times are UTC (`DTSTART:20260302T070000Z`); UIDs are stable for a plan window and worker
+        (re-importing a re-optimised plan replaces the events); `DTSTAMP` is the plan's finish
+        time, so every download is the same file. Lines end in CRLF and are folded at 75 octets.
+      security: [{}, {bearerAuth: []}]
+      responses:
+        '200':
+          description: The calendar, as a download named after the worker.
+          headers:
+            Content-Disposition:
+              description: '`attachment; filename="<worker>.ics"` (the worker id made safe as a file name).'
+              schema: {type: string, examples: ['attachment; filename="night-nurse.ics"']}
+            X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+          content:
+            text/calendar:
+              schema:
+                type: string
+                description: An RFC 5545 iCalendar object (`charset=utf-8`).
+              examples:
+                nap:
+                  value: "BEGIN:VCALENDAR\r\nVERSION:2.0\r\nPRODID:-//vigil//vigil light and sleep plan//EN\r\nCALSCALE:GREGORIAN\r\nMETHOD:PUBLISH\r\nX-WR-CALNAME:vigil plan: night-nurse\r\nBEGIN:VEVENT\r\nUID:369e40ebafc6f915-sleep-1@vigil\r\nDTSTAMP:20260301T100001Z\r\nDTSTART:20260302T190000Z\r\nDTEND:20260302T215000Z\r\nSUMMARY:Nap\r\nDESCRIPTION:Nap planned by vigil for night-nurse. Falls asleep as planned\\,\r\n  wakes at the shift's start.\r\nCATEGORIES:Sleep\r\nTRANSP:OPAQUE\r\nEND:VEVENT\r\nEND:VCALENDAR\r\n"
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/PlanOrWorkerNotFound'}
+        '409': {$ref: '#/components/responses/PlanNotSucceeded'}
+        '500': {$ref: '#/components/responses/InternalError'}
   /v1/plans/{id}/events:
     parameters:
       - $ref: '#/components/parameters/PlanId'
@@ -431,7 +608,29 @@ components:
     DateTime:
       type: string
       format: date-time
-      description: ISO-8601 with an explicit offset, e.g. 2026-03-02T08:00:00+01:00.
+      description: |
+        ISO-8601 with an explicit offset, e.g. 2026-03-02T08:00:00+01:00. Every time in a response
+        has one (in the request's `timezone`, when it names one). In a request naming a `timezone`
+        the offset may be left out (2026-03-29T06:00:00 is read on that zone's wall clock; a local
+        time that does not exist or happens twice there is refused).
+    TimeZone:
+      type: string
+      description: |
+        An IANA time zone (the server's tz database), e.g. Europe/Berlin. The request's times may
+        then omit their offset, the habitual light follows the zone's wall clock across
+        daylight-saving switches, and every time in the response is written with the zone's offset
+        at that instant; the response echoes the zone. Without it the clock runs in the start's
+        fixed offset.
+      minLength: 1
+      examples: [Europe/Berlin]
+    SvgDocument:
+      type: string
+      description: |
+        A self-contained SVG 1.1 document (no scripts, external fonts, images or style sheets).
+        Its elements carry classes naming what they draw: `polyline.trace.plan` (the alertness),
+        `polyline.trace.baseline` (plans: the spontaneous baseline), `rect.sleep.main`,
+        `rect.sleep.nap`, `rect.shift`, `rect.light`, `text.tick-x`, `text.day-label`,
+        `line.zero`, and the legend's `text.legend-label`.
     ClockTime:
       type: string
       pattern: '^([01][0-9]|2[0-4]):[0-5][0-9]$'
@@ -508,6 +707,7 @@ components:
           description: Measurements to calibrate value ~ theta1 * alertness + theta2 against.
           items: {$ref: '#/components/schemas/Observation'}
         step_minutes: {type: number, exclusiveMinimum: 0, maximum: 1440, default: 10}
+        timezone: {$ref: '#/components/schemas/TimeZone'}
     NumberOrNull:
       type: [number, 'null']
     Trace:
@@ -568,7 +768,12 @@ components:
             theta2: {type: number}
             nmse: {type: number, description: "the paper's weighted sum of squared residuals"}
             'n': {type: integer}
-        predictions_note: {type: string}
+        predictions_note:
+          type: string
+          description: Says that `vas` and `sss` in the trace are model predictions.
+        timezone:
+          $ref: '#/components/schemas/TimeZone'
+          description: The request's time zone (present only when the request names one).
         warnings:
           type: array
           description: |
@@ -642,7 +847,7 @@ components:
         The plan window is [horizon.start - preparation_days days, horizon.end], at most 60 days
         long; light and sleep are planned over the whole window, the objective counts only the
         horizon. Every date-time must be a whole second; the wall clock runs in the horizon
-        start's offset.
+        start's offset, or in `timezone` when the request names one.
       properties:
         objective:
           type: string
@@ -671,6 +876,7 @@ components:
           enum: [default, gradient_descent]
           default: default
         step_minutes: {type: number, exclusiveMinimum: 0, maximum: 1440, default: 10}
+        timezone: {$ref: '#/components/schemas/TimeZone'}
         workers:
           type: array
           minItems: 1
@@ -708,6 +914,15 @@ components:
         sleep_episodes: {type: integer}
         naps: {type: integer}
         phase_shift_hours: {$ref: '#/components/schemas/NumberOrNull'}
+        mean_vas_on_shift:
+          $ref: '#/components/schemas/NumberOrNull'
+          description: |
+            The mean of the trace's predicted VAS (0-100) over its samples inside the shifts and
+            the horizon; null without such samples. A model prediction. Present in the plan's
+            summary and the spontaneous baseline's.
+        mean_sss_on_shift:
+          $ref: '#/components/schemas/NumberOrNull'
+          description: The same for the predicted SSS (1-7). A model prediction.
     PlanBaseline:
       type: object
       required: [summary, sleep_episodes]
@@ -716,11 +931,33 @@ components:
         sleep_episodes:
           type: array
           items: {$ref: '#/components/schemas/PlannedEpisode'}
+        trace:
+          type: object
+          description: |
+            Only on the spontaneous baseline: what `vigil simulate` gives for its light and sleep
+            over the plan window, cut to what a comparison needs (for plots against the plan).
+          required: [start, end, step_minutes, alertness, asleep]
+          properties:
+            start: {$ref: '#/components/schemas/DateTime'}
+            end: {$ref: '#/components/schemas/DateTime'}
+            step_minutes: {type: number}
+            alertness: {type: array, items: {type: number}}
+            asleep: {type: array, items: {type: integer, enum: [0, 1]}}
+            vas: {type: array, items: {$ref: '#/components/schemas/NumberOrNull'}}
+            sss: {type: array, items: {$ref: '#/components/schemas/NumberOrNull'}}
     WorkerPlan:
       type: object
-      required: [id, light, sleep_episodes, trace, summary, baselines, improvement, optimizer, entrainment]
+      required: [id, light, sleep_episodes, trace, summary, baselines, shifts, improvement, optimizer, entrainment,
+                 predictions_note]
       properties:
         id: {type: string}
+        shifts:
+          type: array
+          description: The worker's shifts, as in the request (times in the plan's clock).
+          items: {$ref: '#/components/schemas/Interval'}
+        predictions_note:
+          type: string
+          description: Says that `vas`, `sss` and the summaries' `mean_vas_on_shift` / `mean_sss_on_shift` are model predictions.
         light:
           type: array
           description: Contiguous segments covering the plan window (equal neighbours merged).
@@ -799,6 +1036,9 @@ components:
                 max_lux: {type: number}
                 step_minutes: {type: number}
             step_minutes: {type: number}
+            timezone:
+              $ref: '#/components/schemas/TimeZone'
+              description: The request's time zone (present only when the request names one).
     DateTimeOrNull:
       oneOf:
         - $ref: '#/components/schemas/DateTime'
@@ -860,6 +1100,13 @@ components:
       required: true
       description: The plan's id (from POST /v1/plans).
       schema: {type: string, examples: [3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60]}
+    WorkerId:
+      name: worker
+      in: path
+      required: true
+      description: |
+        A worker's id as in the plan request (percent-encoded in the path; compared exactly).
+      schema: {type: string, examples: [night-nurse]}
     IdempotencyKey:
       name: Idempotency-Key
       in: header
@@ -954,6 +1201,52 @@ components:
                 detail: 'limit: must be a whole number from 1 to 1000, not "0"'
                 errors:
                   - {pointer: '', parameter: limit, detail: 'must be a whole number from 1 to 1000, not "0"'}
+    NotAcceptable:
+      description: The `Accept` header allows none of the media types the operation answers with.
+      headers:
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          examples:
+            html:
+              value:
+                type: https://vigil.dev/problems/not-acceptable
+                title: Not acceptable
+                status: 406
+                detail: 'this resource is available as application/json, image/svg+xml; the Accept header (text/html) allows none of them'
+                errors:
+                  - {pointer: '', detail: 'this resource is available as application/json, image/svg+xml; the Accept header (text/html) allows none of them'}
+    PlanOrWorkerNotFound:
+      description: |
+        No plan has this id (`plan-not-found`), or the plan has no worker with this id
+        (`worker-not-found`, also while the plan is unfinished).
+      headers:
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+          examples:
+            worker:
+              value:
+                type: https://vigil.dev/problems/worker-not-found
+                title: Worker not found
+                status: 404
+                detail: 'plan 3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60 has no worker "night-nurse-2"'
+                errors:
+                  - {pointer: '', detail: 'plan 3f2a9c4e8b1d4f6a9e7c5b3a1d2e4f60 has no worker "night-nurse-2"'}
+    PlanNotSucceeded:
+      description: |
+        The plan has not succeeded (`plan-not-succeeded`): it is queued or running (then with
+        `Retry-After`), or it failed or was cancelled.
+      headers:
+        Retry-After:
+          description: Present while the plan is queued or running.
+          schema: {type: integer, minimum: 1}
+        X-Request-Id: {$ref: '#/components/headers/XRequestId'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
     PlanNotFound:
       description: No plan has this id.
       headers:

@@ -159,6 +159,15 @@ double time_of(const json& v, std::string_view what) {
   return parse_iso_time(v.get_ref<const std::string&>()).unix_seconds;
 }
 
+// A request's time: with a zone (the request names a timezone) the offset may be left out.
+double request_time_of(const json& v, std::string_view what, const WallClock* zone) {
+  if (!zone || !zone->has_zone()) return time_of(v, what);
+  if (!v.is_string()) not_a(what, "a time is not a string");
+  const std::string& text = v.get_ref<const std::string&>();
+  const LocalDateTime t = parse_local_date_time(text, true);
+  return t.offset_minutes ? t.local_seconds - *t.offset_minutes * 60.0 : zone->from_local(t.local_seconds, text);
+}
+
 // The wall clock of a document: its time zone if it names one, otherwise the offset of `start`.
 WallClock clock_of(const json* timezone, const json& start, std::string_view what) {
   if (timezone && timezone->is_string()) return WallClock::zone(timezone->get_ref<const std::string&>());
@@ -199,13 +208,14 @@ Series series_of(const json& holder, const json& trace, std::string cls, std::st
   return s;
 }
 
-std::vector<Band> bands_of(const json* list, std::string_view what) {
+// `zone`: the list is from a request naming this time zone (its times may lack offsets).
+std::vector<Band> bands_of(const json* list, std::string_view what, const WallClock* zone = nullptr) {
   std::vector<Band> out;
   if (!list || !list->is_array()) return out;
   for (const json& e : *list) {
     if (!e.is_object() || !e.contains("start") || !e.contains("end")) not_a(what, "an interval lacks start or end");
     const json* kind = find(e, "kind");
-    out.push_back({time_of(e.at("start"), what), time_of(e.at("end"), what),
+    out.push_back({request_time_of(e.at("start"), what, zone), request_time_of(e.at("end"), what, zone),
                    kind && kind->is_string() && kind->get_ref<const std::string&>() == "nap"});
   }
   return out;
@@ -591,7 +601,7 @@ std::string render_simulation_svg(const json& result, const json& request) {
   f.sleep = bands_of(find(result, "sleep_episodes"), what);
   if (request.is_object())
     if (const json* shifts = find(request, "shifts")) {
-      f.shifts = bands_of(shifts, "a simulation request");
+      f.shifts = bands_of(shifts, "a simulation request", &f.clock);
       f.show_shifts = true;
     }
   // The light as sampled: sample i holds from its time to the next sample's.

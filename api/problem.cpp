@@ -20,6 +20,42 @@ std::string summarize(const std::vector<FieldError>& errors) {
   return s;
 }
 
+// `s` with every byte that does not begin a well-formed UTF-8 sequence replaced by U+FFFD, as
+// nlohmann's error_handler_t::replace does. Details may quote what the client sent (a parser
+// message quotes the bytes it stopped at, a CSV field is any bytes), and a problem document must
+// serialise whatever it holds: json::dump() throws on invalid UTF-8.
+std::string valid_utf8(std::string_view s) {
+  std::string out;
+  out.reserve(s.size());
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto b = static_cast<unsigned char>(s[i]);
+    std::size_t n = 0;                   // the sequence's length, 0: b cannot begin one
+    unsigned char lo = 0x80, hi = 0xBF;  // the range of its second byte (RFC 3629, section 4)
+    if (b < 0x80) n = 1;
+    else if (b >= 0xC2 && b <= 0xDF) n = 2;
+    else if (b == 0xE0) n = 3, lo = 0xA0;
+    else if (b == 0xED) n = 3, hi = 0x9F;
+    else if (b >= 0xE1 && b <= 0xEF) n = 3;
+    else if (b == 0xF0) n = 4, lo = 0x90;
+    else if (b >= 0xF1 && b <= 0xF3) n = 4;
+    else if (b == 0xF4) n = 4, hi = 0x8F;
+    bool ok = n > 0 && i + n <= s.size();
+    for (std::size_t k = 1; ok && k < n; ++k) {
+      const auto c = static_cast<unsigned char>(s[i + k]);
+      ok = k == 1 ? (c >= lo && c <= hi) : (c >= 0x80 && c <= 0xBF);
+    }
+    if (ok) {
+      out.append(s.substr(i, n));
+      i += n;
+    } else {
+      out += "\xEF\xBF\xBD";
+      ++i;
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string pointer_append(std::string_view pointer, std::string_view token) {
@@ -47,8 +83,9 @@ ProblemError::ProblemError(std::string type, std::string title, int status,
 
 nlohmann::json ProblemError::to_json() const {
   nlohmann::json errors = nlohmann::json::array();
-  for (const FieldError& e : errors_) errors.push_back({{"pointer", e.pointer}, {"detail", e.detail}});
-  return {{"type", type_}, {"title", title_}, {"status", status_}, {"detail", what()}, {"errors", errors}};
+  for (const FieldError& e : errors_)
+    errors.push_back({{"pointer", valid_utf8(e.pointer)}, {"detail", valid_utf8(e.detail)}});
+  return {{"type", type_}, {"title", title_}, {"status", status_}, {"detail", valid_utf8(what())}, {"errors", errors}};
 }
 
 InvalidRequest::InvalidRequest(std::vector<FieldError> errors)

@@ -4,3 +4,18 @@ target_link_libraries(vigil_bench PRIVATE vigil_core)
 # The optimiser: time to the paper-GD's objective, one three-night plan, cost against horizon.
 add_executable(vigil_optimizer_bench bench_optimizer.cpp)
 target_link_libraries(vigil_optimizer_bench PRIVATE vigil_core)
+
+# The HTTP service against the same work in-process (issue 4, item 7): plans/s over HTTP vs
+# api::run_optimization on as many threads, GET /v1/plans/{id} latency while saturated,
+# simulations/s (own Boost.Beast client, and wrk with bench/wrk/post_json.lua when installed).
+# Starts the real `vigil serve`. Not a CTest test except its seconds-long smoke mode, which checks
+# that every request succeeds and that the HTTP plans equal the in-process ones (no timing).
+add_executable(vigil_service_bench bench_service.cpp)
+target_link_libraries(vigil_service_bench PRIVATE vigil_api Boost::headers Threads::Threads)
+target_compile_definitions(vigil_service_bench PRIVATE VIGIL_BINARY="$<TARGET_FILE:vigil>"
+                                                       VIGIL_BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+add_dependencies(vigil_service_bench vigil)
+if(VIGIL_BUILD_TESTS)
+  add_test(NAME service_bench_smoke COMMAND vigil_service_bench --smoke)
+  set_tests_properties(service_bench_smoke PROPERTIES TIMEOUT 120)
+endif()

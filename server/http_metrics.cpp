@@ -1,6 +1,7 @@
 #include "server/http_metrics.h"
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <sstream>
 
@@ -26,6 +27,18 @@ std::string number(double v) {
   return buf;
 }
 
+// The method label: the method as sent is the client's choice (any token, up to the header limit),
+// so every method outside RFC 9110's (and "-", a request that could not be read) counts as "other";
+// otherwise each new name would add a series for good (unbounded memory and /metrics).
+const std::string& method_label(const std::string& method) {
+  static const std::array<std::string, 10> known = {"GET",     "HEAD",    "POST",  "PUT",   "DELETE",
+                                                    "CONNECT", "OPTIONS", "TRACE", "PATCH", "-"};
+  static const std::string other = "other";
+  for (const std::string& m : known)
+    if (m == method) return m;
+  return other;
+}
+
 }  // namespace
 
 const std::vector<double>& HttpMetrics::buckets() {
@@ -38,7 +51,7 @@ void HttpMetrics::observe(const std::string& route, const std::string& method, i
   const std::vector<double>& b = buckets();
   const std::size_t bucket = static_cast<std::size_t>(std::lower_bound(b.begin(), b.end(), seconds) - b.begin());
   std::lock_guard lock(mutex_);
-  ++requests_[{route, method, status}];
+  ++requests_[{route, method_label(method), status}];
   Histogram& h = latency_[route];
   if (h.counts.empty()) h.counts.assign(b.size() + 1, 0);
   ++h.counts[bucket];

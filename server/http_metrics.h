@@ -17,7 +17,8 @@ namespace vigil::server {
 
 class HttpMetrics {
  public:
-  // One finished request: `route` is the route template ("/v1/plans/{id}") or "unmatched".
+  // One finished request: `route` is the route template ("/v1/plans/{id}") or "unmatched"; a
+  // method other than RFC 9110's is counted as "other".
   void observe(const std::string& route, const std::string& method, int status, double seconds);
   // A connection was accepted / closed (vigil_http_connections gauge).
   void connection_opened();

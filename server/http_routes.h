@@ -30,6 +30,7 @@ struct HttpRequest {
   std::string method;        // "GET", "POST", ... as sent
   std::string target;        // origin-form: "/v1/plans?status=queued"
   std::string content_type;  // the Content-Type header, "" when absent
+  std::string accept;        // the Accept header, "" when absent
   std::optional<std::string> idempotency_key;  // the Idempotency-Key header, when sent
   std::string authorization;                   // the Authorization header, "" when absent
   bool has_body = false;     // Content-Length > 0 or chunked
@@ -83,10 +84,10 @@ class Router {
   Routed route(HttpRequest request) const;
 
   // For `Expect: 100-continue`: the error response that `route` would give a request with a body
-  // to this method and target with this content type, decided before the body is read; nullopt
-  // when the body is wanted.
+  // to this method and target with this content type (and Accept header), decided before the body
+  // is read; nullopt when the body is wanted.
   std::optional<HttpResponse> precheck(const std::string& method, const std::string& target,
-                                       const std::string& content_type) const;
+                                       const std::string& content_type, const std::string& accept = "") const;
 
   // The answer to GET /v1/plans/{id} for a record (or 404 for nullopt), used by long-polls.
   HttpResponse plan_status_response(const std::optional<PlanRecord>& record) const;

@@ -140,10 +140,21 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
 
     begin_request(true);
     const auto& req = parser_->get();
+    // RFC 9112 section 6.3: a request whose Transfer-Encoding does not end in chunked has no
+    // determinable length (400, then close). Beast would read no body and take the body's bytes for
+    // the next request, so that a front end reading the body differently could smuggle one; codings
+    // besides chunked (gzip, chunked; chunked twice) are not supported either.
+    if (req.count(http::field::transfer_encoding) > 0 &&
+        (req.count(http::field::transfer_encoding) != 1 || !parser_->chunked() ||
+         !beast::iequals(req[http::field::transfer_encoding], "chunked")))
+      return send_final(problem_response(400, "bad-request", "Bad request",
+                                         "the request is not valid HTTP/1.1: Transfer-Encoding must be chunked "
+                                         "(no other transfer coding is supported)"));
     if (const auto length = parser_->content_length(); length && *length > state_.options.body_limit)
       return send_final(too_large());
     if (beast::iequals(req[http::field::expect], "100-continue")) {
-      if (auto error = state_.router.precheck(method_, target_, std::string(req[http::field::content_type])))
+      if (auto error = state_.router.precheck(method_, target_, std::string(req[http::field::content_type]),
+                                              std::string(req[http::field::accept])))
         return send_final(std::move(*error));
       auto cont = std::make_shared<http::response<http::empty_body>>(http::status::continue_, version_);
       cont->set(http::field::server, kServerName);
@@ -179,6 +190,7 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
     request.method = method_;
     request.target = target_;
     request.content_type = std::string(req[http::field::content_type]);
+    request.accept = std::string(req[http::field::accept]);
     if (auto key = req.find("Idempotency-Key"); key != req.end()) request.idempotency_key = std::string(key->value());
     request.authorization = std::string(req[http::field::authorization]);
     request.has_body = !req.body().empty() || req.chunked();

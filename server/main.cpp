@@ -17,6 +17,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include <malloc.h>
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <spdlog/sinks/stdout_sinks.h>
@@ -163,9 +165,21 @@ std::chrono::seconds parse_duration(const std::string& text) {
 
 int hardware_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
+// A plan allocates and frees a few MiB of trajectories per worker. With glibc's dynamic thresholds
+// the service's threads hand that memory back to the kernel after each plan and fault it in again
+// for the next (~800 page faults per plan against ~50 in a one-shot process): 15-25 % of the CPU
+// a plan costs in the server (bench/bench_service.cpp). Fixed thresholds keep it: blocks below
+// 32 MiB come from the heap (a request body is at most --body-limit, 1 MiB by default), and up to
+// 128 MiB of free heap stays mapped for the next plan.
+void keep_freed_memory_for_reuse() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 128 << 20);
+}
+
 // `vigil serve`: logs go to standard error, one line per request; the first line after start-up
 // says "listening on http://HOST:PORT" with the port actually bound.
 int run_serve(ServeOptions options) {
+  keep_freed_memory_for_reuse();
   auto logger = spdlog::stderr_logger_mt("vigil");
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e%z %l %v");

@@ -23,6 +23,12 @@ set_tests_properties(http_integration PROPERTIES TIMEOUT 300)
 add_test(NAME http_faults
          COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/http_faults_test.py --binary $<TARGET_FILE:vigil>)
 set_tests_properties(http_faults PROPERTIES TIMEOUT 300)
+# The web page at / in headless Chromium (Debian's chromium, driven over the DevTools pipe by the
+# standard library): the sample roster end to end, errors, CSV upload, cancel, the API-key prompt.
+# Skipped, exit 77, only when Chromium is missing or cannot start (VIGIL_REQUIRE_WEB_UI_TEST=1 fails).
+add_test(NAME web_ui
+         COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/web_ui_test.py --binary $<TARGET_FILE:vigil>)
+set_tests_properties(web_ui PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
 # openapi.yaml passes a real linter (skipped, exit 77, without npx).
 add_test(NAME openapi_lint COMMAND ${CMAKE_SOURCE_DIR}/scripts/lint-openapi)
 set_tests_properties(openapi_lint PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
@@ -31,3 +37,17 @@ set_tests_properties(openapi_lint PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # RUN_SERIAL: its build compiles vigil again and would slow the timing-sensitive tests beside it.
 add_test(NAME container COMMAND ${CMAKE_SOURCE_DIR}/scripts/container-test)
 set_tests_properties(container PROPERTIES LABELS container SKIP_RETURN_CODE 77 TIMEOUT 3600 RUN_SERIAL TRUE)
+# Reliability (issue 7): hostile input against the real server (label hostile), and the short load
+# test (label load; RUN_SERIAL: it saturates the CPUs, and its RSS bound must not see other tests).
+add_test(NAME http_hostile
+         COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/http_hostile_test.py --binary $<TARGET_FILE:vigil>)
+set_tests_properties(http_hostile PROPERTIES LABELS hostile TIMEOUT 300)
+# Its RSS bound is left out under the sanitizers, whose allocators keep freed memory on purpose.
+set(VIGIL_LOAD_RSS_BOUND --max-rss-factor 1.5 --max-rss-growth-mib 16)
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set(VIGIL_LOAD_RSS_BOUND)
+endif()
+add_test(NAME load_test
+         COMMAND ${VIGIL_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/load-test --binary $<TARGET_FILE:vigil> --duration 10
+                 ${VIGIL_LOAD_RSS_BOUND})
+set_tests_properties(load_test PROPERTIES LABELS load TIMEOUT 600 RUN_SERIAL TRUE)

@@ -128,7 +128,8 @@ TEST_CASE("optimize: the plan covers the window with light in bounds and sleep o
   // Sleep: sorted, disjoint, never inside a shift, with the documented kinds and causes.
   const std::set<std::string> causes{"scheduled", "comfort_limit", "shift_end", "shift_start", "window_start",
                                      "window_end"};
-  const json& shifts = example_request()["workers"][0]["shifts"];
+  const json request = example_request();  // a reference into the temporary would dangle
+  const json& shifts = request["workers"][0]["shifts"];
   const json& episodes = w["sleep_episodes"];
   REQUIRE(episodes.size() >= 3);
   double previous_end = -1e300;

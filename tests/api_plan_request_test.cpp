@@ -144,7 +144,7 @@ TEST_CASE("preparation days start the plan window earlier; the objective counts 
 TEST_CASE("the wall clock of the plan window runs in the horizon start's offset", "[api][plan_request]") {
   json req = base();
   req["horizon"] = interval("2026-03-02T05:30:00-02:00", "2026-03-05T06:00:00Z");  // 07:30Z
-  req["workers"][0]["shifts"] = {interval("2026-03-02T22:00:00Z", "2026-03-03T06:00:00Z")};
+  req["workers"][0]["shifts"] = json::array({interval("2026-03-02T22:00:00Z", "2026-03-03T06:00:00Z")});
   req["preparation_days"] = 1;
   const auto r = parse_plan_request(req);
   CHECK(r.offset_minutes == -120);
@@ -177,7 +177,7 @@ TEST_CASE("several workers, each with its own problem", "[api][plan_request]") {
   json second = req["workers"][0];
   second["id"] = "Night_Nurse-2.b";
   second["tau_hours"] = 24.0;
-  second["shifts"] = {interval("2026-03-03T07:00:00+01:00", "2026-03-03T15:00:00+01:00")};
+  second["shifts"] = json::array({interval("2026-03-03T07:00:00+01:00", "2026-03-03T15:00:00+01:00")});
   req["workers"].push_back(second);
   const auto r = parse_plan_request(req);
   REQUIRE(r.workers.size() == 2);

@@ -243,6 +243,31 @@ TEST_CASE("render_simulation_svg draws a simulation result, with the request's s
   CHECK_THROWS_AS(render_simulation_svg(json::object()), std::invalid_argument);
 }
 
+TEST_CASE("render_simulation_svg reads a zoned request's shifts written without offsets", "[api][svg]") {
+  // Berlin, across the spring-forward night: the 22:00-06:00 shift is 7 h long.
+  json request = {{"start", "2026-03-28T12:00:00"},
+                  {"end", "2026-03-30T12:00:00"},
+                  {"timezone", "Europe/Berlin"},
+                  {"shifts", {{{"start", "2026-03-28T22:00:00"}, {"end", "2026-03-29T06:00:00"}}}}};
+  const json result = vigil::api::run_simulation(request);
+  const auto doc = parse_xml(render_simulation_svg(result, request));
+  const XmlElement& shift = only(with_class(doc, "rect", "shift"));
+  // The same shift written with its offsets draws the same bar.
+  request["shifts"] = {{{"start", "2026-03-28T22:00:00+01:00"}, {"end", "2026-03-29T06:00:00+02:00"}}};
+  const auto written = parse_xml(render_simulation_svg(result, request));
+  const XmlElement& same = only(with_class(written, "rect", "shift"));
+  CHECK(attr(shift, "x") == Approx(attr(same, "x")));
+  CHECK(attr(shift, "width") == Approx(attr(same, "width")));
+  // It is 7 h long: an hour more (to 07:00 local) makes the bar 8/7 as wide (to the 0.1 px drawn).
+  request["shifts"] = {{{"start", "2026-03-28T22:00:00+01:00"}, {"end", "2026-03-29T07:00:00+02:00"}}};
+  const auto longer = parse_xml(render_simulation_svg(result, request));
+  CHECK(attr(only(with_class(longer, "rect", "shift")), "width") ==
+        Approx(attr(shift, "width") * 8.0 / 7.0).margin(0.15));
+  // A local time the zone skips is refused, not guessed.
+  request["shifts"] = {{{"start", "2026-03-29T02:30:00"}, {"end", "2026-03-29T06:00:00"}}};
+  CHECK_THROWS_AS(render_simulation_svg(result, request), std::invalid_argument);
+}
+
 TEST_CASE("plot_file_stems makes safe, distinct file names", "[api][svg]") {
   CHECK(plot_file_stems({"nurse-1", "a.b_c"}) == std::vector<std::string>{"nurse-1", "a.b_c"});
   CHECK(plot_file_stems({".", "..", ".hidden"}) == std::vector<std::string>{"_.", "_..", "_.hidden"});

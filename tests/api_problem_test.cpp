@@ -61,3 +61,20 @@ TEST_CASE("SolverFailure renders as a 500 problem", "[api][problem]") {
   CHECK(p["status"] == 500);
   CHECK(p["detail"] == "CVODE: too much work");
 }
+
+TEST_CASE("a problem document is valid UTF-8 whatever bytes its details quote", "[api][problem]") {
+  // The parser's message quotes the bytes where it stopped: here an invalid UTF-8 byte, which
+  // json::dump() would refuse (the CLI printed "internal error" and exited 1 instead of 2).
+  try {
+    parse_json_text("{\"start\": \"\xff\"}");
+    FAIL("no exception");
+  } catch (const MalformedJson& e) {
+    const std::string text = e.to_json().dump();  // throws on invalid UTF-8
+    CHECK_THAT(text, Catch::Contains("\xEF\xBF\xBD"));
+  }
+  // Truncated, overlong and surrogate sequences are replaced byte by byte; valid ones are kept.
+  const InvalidRequest e(std::vector<FieldError>{{"/csv/line/2/worker", "\xC3\xA9 \xE2\x82 \xC0\xAF \xED\xA0\x80 \xF0\x9F\x98\x80"}});
+  CHECK(e.to_json()["errors"][0]["detail"].dump() ==
+        "\"\xC3\xA9 \xEF\xBF\xBD\xEF\xBF\xBD \xEF\xBF\xBD\xEF\xBF\xBD \xEF\xBF\xBD\xEF\xBF\xBD\xEF\xBF\xBD "
+        "\xF0\x9F\x98\x80\"");
+}

@@ -108,7 +108,7 @@ TEST_CASE("touching intervals do not overlap", "[api][request]") {
   json req = base();
   req["shifts"] = {interval("2026-03-02T08:00:00+01:00", "2026-03-02T16:00:00+01:00"),
                    interval("2026-03-02T16:00:00+01:00", "2026-03-02T20:00:00+01:00")};
-  req["sleep"] = {interval("2026-03-02T20:00:00+01:00", "2026-03-03T04:00:00+01:00")};
+  req["sleep"] = json::array({interval("2026-03-02T20:00:00+01:00", "2026-03-03T04:00:00+01:00")});
   CHECK(pointers_of(req).empty());
 }
 
@@ -174,8 +174,8 @@ TEST_CASE("each invalid field is named by its JSON pointer", "[api][request]") {
     CHECK(pointers_of(req) == Pointers{"/light/1"});
   }
   SECTION("sleep during a shift") {
-    req["shifts"] = {interval("2026-03-02T22:00:00+01:00", "2026-03-03T06:00:00+01:00")};
-    req["sleep"] = {interval("2026-03-03T05:00:00+01:00", "2026-03-03T12:00:00+01:00")};
+    req["shifts"] = json::array({interval("2026-03-02T22:00:00+01:00", "2026-03-03T06:00:00+01:00")});
+    req["sleep"] = json::array({interval("2026-03-03T05:00:00+01:00", "2026-03-03T12:00:00+01:00")});
     CHECK(pointers_of(req) == Pointers{"/sleep/0"});
     CHECK_THAT(errors_of(req)[0].detail, Catch::Contains("/shifts/0"));
   }
@@ -231,12 +231,12 @@ TEST_CASE("each invalid field is named by its JSON pointer", "[api][request]") {
     CHECK(pointers_of(req) == Pointers{"/habitual_light/on"});
   }
   SECTION("interval ending before it starts") {
-    req["shifts"] = {interval("2026-03-02T18:00:00+01:00", "2026-03-02T10:00:00+01:00")};
+    req["shifts"] = json::array({interval("2026-03-02T18:00:00+01:00", "2026-03-02T10:00:00+01:00")});
     CHECK(pointers_of(req) == Pointers{"/shifts/0/end"});
   }
   SECTION("intervals partly outside the horizon") {
-    req["shifts"] = {interval("2026-03-02T07:00:00+01:00", "2026-03-02T10:00:00+01:00")};
-    req["sleep"] = {interval("2026-03-05T01:00:00+01:00", "2026-03-05T09:00:00+01:00")};
+    req["shifts"] = json::array({interval("2026-03-02T07:00:00+01:00", "2026-03-02T10:00:00+01:00")});
+    req["sleep"] = json::array({interval("2026-03-05T01:00:00+01:00", "2026-03-05T09:00:00+01:00")});
     CHECK(pointers_of(req) == Pointers{"/shifts/0/start", "/sleep/0/end"});
   }
   SECTION("interval item of the wrong type, and a missing end") {

@@ -356,7 +356,7 @@ class SimulationTest(ServerTest):
         self.assertEqual(r.status, 200)
 
     def test_not_found_and_method_not_allowed(self):
-        for path in ["/", "/v1", "/v1/plan", "/v1/plans/", "/v1/plans/abc/other", "/healthz/x", "/v2/plans"]:
+        for path in ["/index.html", "/v1", "/v1/plan", "/v1/plans/", "/v1/plans/abc/other", "/healthz/x", "/v2/plans"]:
             self.assert_problem(self.server.request("GET", path), 404)
         for method, path, allow in [
             ("PUT", "/v1/plans", "GET, POST"),
@@ -894,6 +894,546 @@ class ApiKeysTest(ServerTest):
                            text=True, timeout=15)
         self.assertNotEqual(p.returncode, 0)
         self.assertIn("cannot read the API keys file", p.stderr)
+
+
+# ---- documents: every emitted field described, calendars, SVG ---------------------------------
+
+
+def _resolve(schema):
+    while isinstance(schema, dict) and "$ref" in schema:
+        schema = SPEC["components"]["schemas"][schema["$ref"].split("/")[-1]]
+    return schema
+
+
+def undocumented(document, schema, path=""):
+    """The JSON Pointers of members of `document` that `schema` (with its $refs, allOf, oneOf and
+    anyOf) does not describe: where a response carries a field that openapi.yaml is silent about."""
+    schema = _resolve(schema)
+    if not isinstance(schema, dict):
+        return []
+    parts = [_resolve(s) for key in ("allOf", "oneOf", "anyOf") for s in schema.get(key, [])]
+    out = []
+    if isinstance(document, dict):
+        properties = dict(schema.get("properties", {}))
+        extra = schema.get("additionalProperties")
+        for p in parts:
+            properties.update(p.get("properties", {}))
+            if p.get("additionalProperties") not in (None, False):
+                extra = p["additionalProperties"]
+        for key, value in document.items():
+            if key in properties:
+                out += undocumented(value, properties[key], path + "/" + key)
+            elif isinstance(extra, dict):
+                out += undocumented(value, extra, path + "/" + key)
+            elif extra is not True:
+                out.append(path + "/" + key)
+    elif isinstance(document, list):
+        items = schema.get("items") or next((p["items"] for p in parts if "items" in p), None)
+        if items:
+            for i, value in enumerate(document):
+                out += undocumented(value, items, "%s/%d" % (path, i))
+    return out
+
+
+def check_documented(test, document, schema_name):
+    """check_schema, and every member of the document is described by the schema."""
+    check_schema(test, document, schema_name)
+    missing = sorted(set(re.sub(r"/\d+(?=/|$)", "/*", p) for p in
+                         undocumented(document, {"$ref": "#/components/schemas/" + schema_name})))
+    test.assertEqual(missing, [], "fields of %s that openapi.yaml does not describe" % schema_name)
+
+
+def parse_time(text):
+    return dt.datetime.fromisoformat(text.replace("Z", "+00:00"))
+
+
+def ics_utc(text):
+    """An ISO-8601 time (or Unix seconds) as RFC 5545 UTC: 20260302T070000Z."""
+    t = parse_time(text) if isinstance(text, str) else dt.datetime.fromtimestamp(text, dt.timezone.utc)
+    return t.astimezone(dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+
+
+def parse_ics(test, data):
+    """Parses an iCalendar file strictly enough for the tests: CRLF lines of at most 75 octets,
+    unfolded; returns the calendar's properties and its events, each a dict of property -> value."""
+    test.assertTrue(data.endswith(b"\r\n"))
+    physical = data[:-2].split(b"\r\n")
+    for line in physical:
+        test.assertNotIn(b"\n", line)
+        test.assertLessEqual(len(line), 75, line)
+    lines = []
+    for line in physical:
+        text = line.decode("utf-8")
+        if text.startswith((" ", "\t")):
+            lines[-1] += text[1:]
+        else:
+            lines.append(text)
+    test.assertEqual(lines[0], "BEGIN:VCALENDAR")
+    test.assertEqual(lines[-1], "END:VCALENDAR")
+    calendar, events, current = {}, [], None
+    for text in lines[1:-1]:
+        name, _, value = text.partition(":")
+        if text == "BEGIN:VEVENT":
+            test.assertIsNone(current, "nested VEVENT")
+            current = {}
+        elif text == "END:VEVENT":
+            events.append(current)
+            current = None
+        elif current is not None:
+            current[name] = value
+        else:
+            calendar[name] = value
+    test.assertIsNone(current, "unterminated VEVENT")
+    return calendar, events
+
+
+def expected_light_events(plan, worker):
+    """The calendar's light events recomputed from a plan's JSON (api/calendar_ics.h):
+    [(kind, start, end)] with Unix-second bounds, bright light (lux >= half the plan's max_lux)
+    while awake and 0-lux stretches while awake and off shift, pieces touching within a second
+    merged, blocks under five minutes dropped."""
+    max_lux = plan["request"]["light"]["max_lux"]
+    spans = lambda items: sorted((parse_time(i["start"]).timestamp(), parse_time(i["end"]).timestamp())
+                                 for i in items)
+    sleep = spans(worker["sleep_episodes"])
+    busy = sorted(sleep + spans(worker["shifts"]))
+    light = sorted((parse_time(l["start"]).timestamp(), parse_time(l["end"]).timestamp(), l["lux"])
+                   for l in worker["light"])
+
+    def minus(a, b, cut):
+        out, start = [], a
+        for c0, c1 in cut:
+            if c1 <= start:
+                continue
+            if c0 >= b:
+                break
+            if c0 > start:
+                out.append((start, c0))
+            start = max(start, c1)
+            if start >= b:
+                break
+        if start < b:
+            out.append((start, b))
+        return out
+
+    def blocks(keep, cut):
+        out = []
+        for a, b, lux in light:
+            if not keep(lux):
+                continue
+            for p0, p1 in minus(a, b, cut):
+                if out and abs(out[-1][1] - p0) < 1.0:
+                    out[-1][1] = p1
+                else:
+                    out.append([p0, p1])
+        return [(a, b) for a, b in out if b - a >= 5 * 60 - 1e-6]
+
+    events = [("light", a, b) for a, b in blocks(lambda l: l > 0 and l >= 0.5 * max_lux, sleep)] if max_lux > 0 else []
+    events += [("dark", a, b) for a, b in blocks(lambda l: l <= 0, busy)]
+    return sorted(events, key=lambda e: e[1])
+
+
+SVG_NS = "{http://www.w3.org/2000/svg}"
+
+
+def parse_svg(test, data):
+    import xml.etree.ElementTree as ET
+    root = ET.fromstring(data)
+    test.assertEqual(root.tag, SVG_NS + "svg")
+    for element in root.iter():
+        test.assertNotIn(element.tag, (SVG_NS + "script", SVG_NS + "image", SVG_NS + "foreignObject"))
+    return root
+
+
+def svg_elements(root, tag, cls):
+    """The <tag> elements whose class attribute holds every class in `cls` ("sleep main")."""
+    want = set(cls.split())
+    return [e for e in root.iter(SVG_NS + tag) if want <= set(e.get("class", "").split())]
+
+
+def svg_texts(root, cls):
+    return ["".join(e.itertext()) for e in svg_elements(root, "text", cls)]
+
+
+with open(os.path.join(ROOT, "examples", "optimize-three-nights.json")) as f:
+    THREE_NIGHTS = json.load(f)  # worker night-nurse; ~0.1 s; has naps, bright light and dark blocks
+with open(os.path.join(ROOT, "examples", "roster-berlin-dst.csv"), "rb") as f:
+    BERLIN_DST_CSV = f.read()
+BERLIN = None
+try:
+    from zoneinfo import ZoneInfo
+    BERLIN = ZoneInfo("Europe/Berlin")
+except Exception:  # no tz database for Python: the offset checks below use the server's own
+    pass
+# SMALL_PLAN as a CSV roster, with its horizon in the query ('+' written as %2B and as is).
+SMALL_CSV = ("worker,start,end\r\nw0,%s,%s\r\n" % (SMALL_PLAN["workers"][0]["shifts"][0]["start"],
+                                                   SMALL_PLAN["workers"][0]["shifts"][0]["end"])).encode()
+SMALL_CSV_QUERY = "?horizon_start=%s&horizon_end=%s" % (SMALL_PLAN["horizon"]["start"].replace("+", "%2B"),
+                                                        SMALL_PLAN["horizon"]["end"])
+
+
+class WorkerViewsTest(ServerTest):
+    """GET /v1/plans/{id}/workers/{worker}/plot.svg and .../schedule.ics."""
+
+    def test_plot_and_calendar_of_a_plan(self):
+        plan_id = self.submit(THREE_NIGHTS)
+        final = self.wait_for(plan_id, {"succeeded", "failed"})
+        self.assertEqual(final["status"], "succeeded", final)
+        plan = self.server.request("GET", "/v1/plans/%s/result" % plan_id).json()
+        check_documented(self, plan, "PlanResult")
+        worker = plan["workers"][0]
+        self.assertEqual(worker["id"], "night-nurse")
+        base = "/v1/plans/%s/workers/night-nurse" % plan_id
+
+        # The figure.
+        r = self.server.request("GET", base + "/plot.svg")
+        self.assertEqual(r.status, 200, r.body)
+        self.assertEqual(r.header("Content-Type"), "image/svg+xml")
+        root = parse_svg(self, r.body)
+        self.assertIn("night-nurse", "".join(root.find(SVG_NS + "title").itertext()))
+        legend = svg_texts(root, "legend-label")
+        for label in ("optimised plan", "spontaneous baseline", "sleep", "nap", "shift"):
+            self.assertIn(label, legend)
+        self.assertTrue(any(l.startswith("light") for l in legend), legend)
+        episodes = worker["sleep_episodes"]
+        naps = [e for e in episodes if e["kind"] == "nap"]
+        self.assertGreater(len(naps), 0, "the example plans naps")
+        self.assertEqual(len(svg_elements(root, "rect", "sleep main")), len(episodes) - len(naps))
+        self.assertEqual(len(svg_elements(root, "rect", "sleep nap")), len(naps))
+        self.assertEqual(len(svg_elements(root, "rect", "shift")), len(worker["shifts"]))
+        self.assertEqual(len(svg_elements(root, "rect", "light")), sum(1 for l in worker["light"] if l["lux"] > 0))
+        self.assertGreaterEqual(len(svg_elements(root, "polyline", "trace plan")), 1)
+        self.assertGreaterEqual(len(svg_elements(root, "polyline", "trace baseline")), 1)
+        # Local clock times on the axis (the plan's +01:00): 6-hour ticks.
+        ticks = set(svg_texts(root, "tick-x"))
+        self.assertTrue(ticks and ticks <= {"00:00", "06:00", "12:00", "18:00"}, ticks)
+
+        # The calendar.
+        r = self.server.request("GET", base + "/schedule.ics")
+        self.assertEqual(r.status, 200, r.body)
+        self.assertEqual(r.header("Content-Type"), "text/calendar; charset=utf-8")
+        self.assertEqual(r.header("Content-Disposition"), 'attachment; filename="night-nurse.ics"')
+        calendar, events = parse_ics(self, r.body)
+        self.assertEqual(calendar["VERSION"], "2.0")
+        self.assertEqual(calendar["METHOD"], "PUBLISH")
+        self.assertIn("night-nurse", calendar["X-WR-CALNAME"])
+        light = expected_light_events(plan, worker)
+        self.assertGreater(sum(1 for k, _, _ in light if k == "light"), 0)
+        self.assertGreater(sum(1 for k, _, _ in light if k == "dark"), 0)
+        self.assertEqual(len(events), len(episodes) + len(light))
+        self.assertEqual(len({e["UID"] for e in events}), len(events))
+        # Sleep and naps: one event each, at the plan's times (in UTC).
+        sleep_events = [e for e in events if e["CATEGORIES"] == "Sleep"]
+        self.assertEqual([(e["SUMMARY"], e["DTSTART"], e["DTEND"]) for e in sleep_events],
+                         [("Nap" if s["kind"] == "nap" else "Sleep", ics_utc(s["start"]), ics_utc(s["end"]))
+                          for s in sorted(episodes, key=lambda s: parse_time(s["start"]))])
+        # Light: bright-light and light-avoidance blocks as recomputed from the JSON plan.
+        light_events = [e for e in events if e["CATEGORIES"] == "Light"]
+        self.assertEqual([(e["UID"].split("-")[1], e["DTSTART"], e["DTEND"]) for e in light_events],
+                         [(k, ics_utc(a), ics_utc(b)) for k, a, b in light])
+        for e in light_events:
+            self.assertEqual(e["TRANSP"], "TRANSPARENT")
+            if e["UID"].split("-")[1] == "light":
+                self.assertRegex(e["SUMMARY"], r"^Bright light \(\d+ lux\)$")
+            else:
+                self.assertEqual(e["SUMMARY"], "Avoid light: dim light / blue-blocking glasses")
+        # Every event lies in the plan window; DTSTAMP is the plan's finish time.
+        window = (ics_utc(plan["window"]["start"]), ics_utc(plan["window"]["end"]))
+        for e in events:
+            self.assertTrue(window[0] <= e["DTSTART"] < e["DTEND"] <= window[1], e)
+            self.assertEqual(e["DTSTAMP"], ics_utc(final["finished_at"]))
+        # A second download is the same file.
+        self.assertEqual(self.server.request("GET", base + "/schedule.ics").body, r.body)
+
+        # Errors: an unknown worker (also one with odd characters), an unknown plan, wrong methods.
+        for worker_path, shown in (("nobody", "nobody"), ("..%2F..%2Fetc%2Fpasswd", "../../etc/passwd"),
+                                   ("%3Cscript%3E", "<script>"), ("night%20nurse", "night nurse"),
+                                   ("Night-Nurse", "Night-Nurse")):
+            for leaf in ("/plot.svg", "/schedule.ics"):
+                r = self.server.request("GET", "/v1/plans/%s/workers/%s%s" % (plan_id, worker_path, leaf))
+                doc = self.assert_problem(r, 404)
+                self.assertTrue(doc["type"].endswith("/worker-not-found"), doc)
+                self.assertIn('no worker "%s"' % shown, doc["detail"])
+        self.assertEqual(self.server.request("GET", "/v1/plans/%s/workers/night%%2Dnurse/plot.svg" % plan_id).status, 200)
+        for path in ("/workers/a/b/plot.svg", "/workers//plot.svg", "/workers/night-nurse/plot.png",
+                     "/workers/night-nurse"):
+            doc = self.assert_problem(self.server.request("GET", "/v1/plans/" + plan_id + path), 404)
+            self.assertTrue(doc["type"].endswith("/not-found"), doc)
+        for unknown in ("f" * 32, "..", "%2e%2e"):
+            doc = self.assert_problem(self.server.request("GET", "/v1/plans/%s/workers/w0/schedule.ics" % unknown), 404)
+            self.assertTrue(doc["type"].endswith("/plan-not-found"), doc)
+        for method in ("POST", "DELETE"):
+            r = self.server.request(method, base + "/plot.svg", b"{}" if method == "POST" else None,
+                                    {"Content-Type": "application/json"})
+            self.assert_problem(r, 405)
+            self.assertEqual(r.header("Allow"), "GET")
+
+        # Metrics and logs name the route templates.
+        text = self.server.request("GET", "/metrics").body.decode()
+        self.assertRegex(text, r'vigil_http_requests_total\{route="/v1/plans/\{id\}/workers/\{worker\}/plot\.svg",'
+                               r'method="GET",code="200"\} 2\n')
+        self.assertRegex(text, r'vigil_http_requests_total\{route="/v1/plans/\{id\}/workers/\{worker\}/schedule\.ics",'
+                               r'method="GET",code="200"\} 2\n')
+        self.assertRegex(text, r'vigil_http_requests_total\{route="/v1/plans/\{id\}/workers/\{worker\}/plot\.svg",'
+                               r'method="POST",code="405"\} 1\n')
+
+    def test_unfinished_and_cancelled_plans_are_409(self):
+        plan_id = self.submit(BIG_PLAN)  # seconds of work on one worker thread
+        for leaf in ("/plot.svg", "/schedule.ics"):
+            r = self.server.request("GET", "/v1/plans/%s/workers/w3%s" % (plan_id, leaf))
+            _, status = self.status(plan_id)
+            if status["status"] in ("queued", "running"):
+                doc = self.assert_problem(r, 409)
+                self.assertTrue(doc["type"].endswith("/plan-not-succeeded"), doc)
+                self.assertEqual(r.header("Retry-After"), "1")
+            # The plan's workers are known before it finishes: a wrong one is 404 at once.
+            r = self.server.request("GET", "/v1/plans/%s/workers/w99%s" % (plan_id, leaf))
+            self.assertTrue(self.assert_problem(r, 404)["type"].endswith("/worker-not-found"))
+        self.assertEqual(self.server.request("DELETE", "/v1/plans/" + plan_id).status, 200)
+        self.wait_for(plan_id, {"cancelled"}, timeout=10)
+        r = self.server.request("GET", "/v1/plans/%s/workers/w3/schedule.ics" % plan_id)
+        doc = self.assert_problem(r, 409)
+        self.assertIsNone(r.header("Retry-After"))
+        self.assertIn("cancelled", doc["detail"])
+
+
+class SimulationSvgTest(ServerTest):
+    def test_accept_chooses_json_or_svg(self):
+        as_json = self.server.request("POST", "/v1/simulations", SIMULATION)
+        self.assertEqual(as_json.status, 200)
+        result = as_json.json()
+        check_documented(self, result, "SimulationResult")
+        r = self.server.request("POST", "/v1/simulations", SIMULATION, headers={"Accept": "image/svg+xml"})
+        self.assertEqual(r.status, 200, r.body)
+        self.assertEqual(r.header("Content-Type"), "image/svg+xml")
+        self.assertEqual(r.header("Vary"), "Accept")
+        root = parse_svg(self, r.body)
+        self.assertEqual(len(svg_elements(root, "rect", "shift")), len(SIMULATION["shifts"]))
+        self.assertEqual(len(svg_elements(root, "rect", "sleep")), len(result["sleep_episodes"]))
+        self.assertGreater(len(result["sleep_episodes"]), 0)
+        self.assertEqual(len(svg_elements(root, "polyline", "trace baseline")), 0)
+        self.assertIn("alertness", svg_texts(root, "legend-label"))
+        for accept in ("*/*", "application/json", "application/*", "image/svg+xml;q=0.5, application/json",
+                       "image/svg+xml, application/json"):
+            r = self.server.request("POST", "/v1/simulations", SIMULATION, headers={"Accept": accept})
+            self.assertEqual((r.status, r.header("Content-Type")), (200, "application/json"), accept)
+        for accept in ("image/*", "text/html,image/svg+xml;q=0.9,*/*;q=0.8"):
+            r = self.server.request("POST", "/v1/simulations", SIMULATION, headers={"Accept": accept})
+            self.assertEqual((r.status, r.header("Content-Type")), (200, "image/svg+xml"), accept)
+        for accept in ("text/html", "image/png, text/*", "image/svg+xml;q=0, application/json;q=0"):
+            r = self.server.request("POST", "/v1/simulations", SIMULATION, headers={"Accept": accept})
+            doc = self.assert_problem(r, 406)
+            self.assertTrue(doc["type"].endswith("/not-acceptable"), doc)
+        # An invalid simulation is a problem document even when SVG was asked for.
+        bad = dict(SIMULATION, end="2026-03-01T12:00:00+01:00")
+        r = self.server.request("POST", "/v1/simulations", bad, headers={"Accept": "image/svg+xml"})
+        self.assert_problem(r, 422, pointer="/end")
+
+    def test_time_zone_in_requests_and_results(self):
+        request = {"start": "2026-03-28T12:00:00", "end": "2026-03-30T12:00:00", "timezone": "Europe/Berlin",
+                   "shifts": [{"start": "2026-03-28T22:00:00", "end": "2026-03-29T06:00:00"}]}
+        check_schema(self, request, "SimulationRequest")
+        r = self.server.request("POST", "/v1/simulations", request)
+        self.assertEqual(r.status, 200, r.body)
+        result = r.json()
+        check_documented(self, result, "SimulationResult")
+        self.assertEqual(result["timezone"], "Europe/Berlin")
+        self.assertEqual((result["start"], result["end"]), ("2026-03-28T12:00:00+01:00", "2026-03-30T12:00:00+02:00"))
+        r = self.server.request("POST", "/v1/simulations", request, headers={"Accept": "image/svg+xml"})
+        self.assertEqual(r.status, 200)
+        self.assertEqual(len(svg_elements(parse_svg(self, r.body), "rect", "shift")), 1)
+
+
+class CsvRosterTest(ServerTest):
+    def post_csv(self, query, body, headers=None, content_type="text/csv"):
+        return self.server.request("POST", "/v1/plans" + query, body,
+                                   dict({"Content-Type": content_type}, **(headers or {})))
+
+    def test_csv_roster_end_to_end(self):
+        key = {"Idempotency-Key": "csv-roster-1"}
+        r = self.post_csv(SMALL_CSV_QUERY, SMALL_CSV, key)
+        self.assertEqual(r.status, 202, r.body)
+        created = r.json()
+        check_schema(self, created, "PlanCreated")
+        self.assertEqual(r.header("Location"), "/v1/plans/" + created["id"])
+        # A retry replays; the same key for another roster is 422.
+        again = self.post_csv(SMALL_CSV_QUERY, SMALL_CSV.replace(b"\r\n", b"\n"), key)
+        self.assertEqual(again.status, 202, again.body)
+        self.assertEqual(again.json()["id"], created["id"])
+        self.assertEqual(again.header("Idempotent-Replayed"), "true")
+        other = self.post_csv(SMALL_CSV_QUERY + "&objective=cumulative_alertness", SMALL_CSV, key)
+        self.assertTrue(self.assert_problem(other, 422)["type"].endswith("/idempotency-key-reused"))
+        final = self.wait_for(created["id"], {"succeeded", "failed"})
+        self.assertEqual(final["status"], "succeeded", final)
+        self.assertEqual([w["id"] for w in final["progress"]["workers"]], ["w0"])
+        plan = self.server.request("GET", "/v1/plans/%s/result" % created["id"]).json()
+        check_documented(self, plan, "PlanResult")
+        # The same plan as the equivalent JSON roster would give.
+        self.assertEqual(plan["request"]["horizon"], SMALL_PLAN["horizon"])
+        self.assertEqual(plan["request"]["objective"], "shift_alertness")
+        self.assertNotIn("timezone", plan["request"])
+        self.assertEqual(plan["workers"][0]["shifts"], SMALL_PLAN["workers"][0]["shifts"])
+        self.assertEqual(self.server.request("GET", "/v1/plans/%s/workers/w0/plot.svg" % created["id"]).status, 200)
+        # The default horizon: 24 h before the first shift until the end of the last.
+        r = self.post_csv("", SMALL_CSV)
+        self.assertEqual(r.status, 202, r.body)
+        self.wait_for(r.json()["id"], {"succeeded"})
+        plan = self.server.request("GET", "/v1/plans/%s/result" % r.json()["id"]).json()
+        self.assertEqual(plan["window"], {"start": "2026-03-01T23:00:00+01:00", "end": "2026-03-03T07:00:00+01:00"})
+
+    def test_csv_roster_across_dst_in_berlin(self):
+        r = self.post_csv("?timezone=Europe/Berlin&objective=shift_alertness", BERLIN_DST_CSV)
+        self.assertEqual(r.status, 202, r.body)
+        plan_id = r.json()["id"]
+        final = self.wait_for(plan_id, {"succeeded", "failed"}, timeout=60)
+        self.assertEqual(final["status"], "succeeded", final)
+        plan = self.server.request("GET", "/v1/plans/%s/result" % plan_id).json()
+        check_documented(self, plan, "PlanResult")
+        self.assertEqual(plan["request"]["timezone"], "Europe/Berlin")
+        # Spring forward on Sunday 29 March 2026: +01:00 before 02:00 local, +02:00 after.
+        self.assertEqual(plan["window"], {"start": "2026-03-26T22:00:00+01:00", "end": "2026-03-30T06:00:00+02:00"})
+        workers = {w["id"]: w for w in plan["workers"]}
+        self.assertEqual(list(workers), ["night-nurse", "day-nurse"])
+        nights = workers["night-nurse"]["shifts"]
+        self.assertEqual(nights, [
+            {"start": "2026-03-27T22:00:00+01:00", "end": "2026-03-28T06:00:00+01:00"},
+            {"start": "2026-03-28T22:00:00+01:00", "end": "2026-03-29T06:00:00+02:00"},
+            {"start": "2026-03-29T22:00:00+02:00", "end": "2026-03-30T06:00:00+02:00"}])
+        hours = [(parse_time(s["end"]) - parse_time(s["start"])).total_seconds() / 3600 for s in nights]
+        self.assertEqual(hours, [8.0, 7.0, 8.0])  # the short night
+        self.assertEqual([s["start"] for s in workers["day-nurse"]["shifts"]],
+                         ["2026-03-28T07:00:00+01:00", "2026-03-29T07:00:00+02:00"])  # 07:00 on the wall clock
+        # Every time in the plan carries Berlin's offset at that instant; both offsets occur.
+        offsets = set()
+        switch = dt.datetime(2026, 3, 29, 1, 0, tzinfo=dt.timezone.utc)
+        for w in plan["workers"]:
+            for item in w["light"] + w["sleep_episodes"] + w["shifts"]:
+                for key in ("start", "end"):
+                    t = parse_time(item[key])
+                    offset = t.utcoffset()
+                    offsets.add(offset)
+                    expected = dt.timedelta(hours=2 if t >= switch else 1)
+                    if BERLIN is not None:
+                        expected = t.astimezone(BERLIN).utcoffset()
+                    self.assertEqual(offset, expected, item[key])
+        self.assertEqual(offsets, {dt.timedelta(hours=1), dt.timedelta(hours=2)})
+        # The calendar is in UTC: the short night's end is 04:00Z, an hour earlier than the first's.
+        r = self.server.request("GET", "/v1/plans/%s/workers/night-nurse/schedule.ics" % plan_id)
+        self.assertEqual(r.status, 200)
+        _, events = parse_ics(self, r.body)
+        self.assertEqual(len(events), len(workers["night-nurse"]["sleep_episodes"]) +
+                         len(expected_light_events(plan, workers["night-nurse"])))
+        self.assertEqual(ics_utc(nights[0]["end"]), "20260328T050000Z")
+        self.assertEqual(ics_utc(nights[1]["end"]), "20260329T040000Z")
+        # The JSON roster with the same zone and times without offsets gives the same request.
+        json_roster = {"timezone": "Europe/Berlin", "horizon": {"start": "2026-03-26T22:00:00",
+                                                                "end": "2026-03-30T06:00:00"},
+                       "workers": [{"id": "night-nurse", "shifts": [
+                           {"start": "2026-03-%02dT22:00:00" % d, "end": "2026-03-%02dT06:00:00" % (d + 1)}
+                           for d in (27, 28, 29)]}]}
+        check_schema(self, json_roster, "PlanRequest")
+        r = self.post_plan(json_roster)
+        json_id = r.json()["id"]
+        self.wait_for(json_id, {"succeeded"}, timeout=60)
+        json_plan = self.server.request("GET", "/v1/plans/%s/result" % json_id).json()
+        self.assertEqual(json_plan["window"], plan["window"])
+        self.assertEqual(json_plan["workers"][0]["shifts"], nights)
+
+    def test_csv_errors(self):
+        for query, parameter in (("?objective=best", "objective"), ("?timezone=Mars/Olympus", "timezone"),
+                                 ("?horizon_start=tomorrow", "horizon_start"),
+                                 ("?horizon_start=2026-03-02T08:00:00", "horizon_start"),  # no offset, no zone
+                                 (SMALL_CSV_QUERY.replace("2026-03-04", "2026-03-01"), "horizon_end"),
+                                 ("?horizon_end=2026-06-02T08:00:00%2B01:00", "horizon_end"),  # > 60 days
+                                 ("?step_minutes=5", "step_minutes")):
+            r = self.post_csv(query, SMALL_CSV)
+            doc = self.assert_problem(r, 400, parameter=parameter)
+            self.assertTrue(doc["type"].endswith("/invalid-parameter"), (query, doc))
+        for body, pointer in ((b"", "/csv"), (b"name,from,to\nw0,a,b\n", "/csv/header"),
+                              (b"worker,start,end\n", "/csv"),
+                              (b"worker,start,end\nw0,2026-03-02T23:00:00+01:00\n", "/csv/line/2"),
+                              (b"worker,start,end\n\n\nw0,soon,2026-03-03T07:00:00+01:00\n", "/csv/line/4/start"),
+                              (b"worker,start,end\nw 0,2026-03-02T23:00:00+01:00,2026-03-03T07:00:00+01:00\n",
+                               "/csv/line/2/worker"),
+                              (b"worker,start,end\nw0,2026-03-02T23:00:00,2026-03-03T07:00:00+01:00\n",
+                               "/csv/line/2/start"),  # no offset and no timezone
+                              (b"worker,start,end\nw0,2026-03-02T23:00:00+01:00,2026-03-03T07:00:00+01:00\n"
+                               b"w0,2026-03-03T06:00:00+01:00,2026-03-03T09:00:00+01:00\n", "/csv/line/3"),
+                              # Found by the plan's own validation and mapped back: after the horizon.
+                              (b"worker,start,end\nw0,2026-03-03T23:00:00+01:00,2026-03-04T09:00:00+01:00\n",
+                               "/csv/line/2/end")):
+            r = self.post_csv(SMALL_CSV_QUERY if b"2026-03-03T23" in body else "", body)
+            doc = self.assert_problem(r, 422, pointer=pointer)
+            self.assertTrue(all(e["pointer"].startswith("/csv") for e in doc["errors"]), doc)
+        # A Berlin roster naming a time the spring-forward night skips.
+        r = self.post_csv("?timezone=Europe/Berlin", b"worker,start,end\nw0,2026-03-29 02:30,2026-03-29 08:00\n")
+        self.assert_problem(r, 422, pointer="/csv/line/2/start")
+        # text/csv only where a roster goes; other charsets are refused.
+        for path, content_type, accept_post in (
+                ("/v1/simulations", "text/csv", "application/json"),
+                ("/v1/plans", "text/csv; charset=iso-8859-1", "application/json, text/csv"),
+                ("/v1/plans", "text/plain", "application/json, text/csv")):
+            r = self.server.request("POST", path, SMALL_CSV, {"Content-Type": content_type})
+            self.assert_problem(r, 415)
+            self.assertEqual(r.header("Accept-Post"), accept_post)
+        r = self.post_csv(SMALL_CSV_QUERY, SMALL_CSV, content_type="Text/CSV; charset=utf-8; header=present")
+        self.assertEqual(r.status, 202, r.body)
+        self.assertEqual(len(self.server.request("GET", "/v1/plans").json()["items"]), 1)  # only that one
+        # Expect: 100-continue is answered from the header alone.
+        for content_type, path, first in (("text/csv", "/v1/plans", b"HTTP/1.1 100 Continue"),
+                                          ("text/csv", "/v1/simulations", b"HTTP/1.1 415 ")):
+            head = ("POST %s HTTP/1.1\r\nHost: x\r\nContent-Type: %s\r\nContent-Length: 10\r\n"
+                    "Expect: 100-continue\r\n\r\n" % (path, content_type)).encode()
+            with socket.create_connection(("127.0.0.1", self.server.port), timeout=10) as s:
+                s.sendall(head)
+                self.assertTrue(s.recv(65536).startswith(first))
+        head = (b"POST /v1/simulations HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                b"Accept: text/html\r\nContent-Length: 10\r\nExpect: 100-continue\r\n\r\n")
+        with socket.create_connection(("127.0.0.1", self.server.port), timeout=10) as s:
+            s.sendall(head)
+            self.assertTrue(s.recv(65536).startswith(b"HTTP/1.1 406 "))
+
+
+class WorkerViewsApiKeysTest(ServerTest):
+    """CSV rosters, plots and calendars follow the API-key owner rules of the other /v1 routes."""
+
+    def setUp(self):
+        import tempfile
+        self.keys_dir = tempfile.mkdtemp(prefix="vigil-keys-")
+        keys_file = os.path.join(self.keys_dir, "keys")
+        with open(keys_file, "w") as f:
+            f.write("key-alice alice\nkey-bob bob\n")
+        self.server_args = ("--api-keys", keys_file)
+        super().setUp()
+
+    def tearDown(self):
+        super().tearDown()
+        import shutil
+        shutil.rmtree(self.keys_dir, ignore_errors=True)
+
+    def test_views_and_csv_need_the_owner(self):
+        alice, bob = {"Authorization": "Bearer key-alice"}, {"Authorization": "Bearer key-bob"}
+        r = self.server.request("POST", "/v1/plans" + SMALL_CSV_QUERY, SMALL_CSV,
+                                dict(alice, **{"Content-Type": "text/csv", "Idempotency-Key": "k"}))
+        self.assertEqual(r.status, 202, r.body)
+        plan_id = r.json()["id"]
+        # Bob's retry with the same key is his own plan (keys are per owner).
+        r = self.server.request("POST", "/v1/plans" + SMALL_CSV_QUERY, SMALL_CSV,
+                                dict(bob, **{"Content-Type": "text/csv", "Idempotency-Key": "k"}))
+        self.assertEqual(r.status, 202)
+        self.assertNotEqual(r.json()["id"], plan_id)
+        self.assert_problem(self.server.request("POST", "/v1/plans", SMALL_CSV, {"Content-Type": "text/csv"}), 401)
+        deadline = time.monotonic() + 30
+        while self.server.request("GET", "/v1/plans/%s?wait=1" % plan_id, headers=alice).json()["status"] != "succeeded":
+            self.assertLess(time.monotonic(), deadline)
+        for leaf in ("plot.svg", "schedule.ics"):
+            path = "/v1/plans/%s/workers/w0/%s" % (plan_id, leaf)
+            self.assertEqual(self.server.request("GET", path, headers=alice).status, 200)
+            self.assertTrue(self.assert_problem(self.server.request("GET", path, headers=bob), 404)["type"]
+                            .endswith("/plan-not-found"))
+            self.assert_problem(self.server.request("GET", path), 401)
+        r = self.server.request("POST", "/v1/simulations", SIMULATION, headers=dict(alice, Accept="image/svg+xml"))
+        self.assertEqual((r.status, r.header("Content-Type")), (200, "image/svg+xml"))
 
 
 class ShutdownTest(unittest.TestCase):

@@ -135,8 +135,16 @@ TEST_CASE("a personal intrinsic period shifts the entrained schedule", "[hybrid]
   const auto slow = simulate(ModelKind::kHybridPr, s);
   s.tau_hours = 23.8;
   const auto fast = simulate(ModelKind::kHybridPr, s);
-  // A longer intrinsic period entrains later (a later chronotype).
-  CHECK(slow.sleep_episodes[1].start > fast.sleep_episodes[1].start + 0.25);
+  // A longer intrinsic period entrains later (a later chronotype). Compare the first onsets inside
+  // the horizon: the slow sleeper is still asleep at 06:00 (an episode from t = 0), the fast one is
+  // not, so the episodes' indices differ (sleep_episodes[1] read past the fast one's only episode).
+  const auto first_onset = [](const SimulationResult& r) {
+    for (const auto& e : r.sleep_episodes)
+      if (e.start > 0.0) return e.start;
+    return -1.0;
+  };
+  REQUIRE(first_onset(fast) > 0.0);
+  CHECK(first_onset(slow) > first_onset(fast) + 0.25);
 }
 
 TEST_CASE("the hybrid model's analytic Jacobian matches central finite differences", "[hybrid]") {

@@ -1,0 +1,159 @@
+// libFuzzer harness over what vigil does with a request body before any model runs (issue 7): the
+// JSON text parser, the simulation request's validation, the plan request's validation
+// (prepare_optimization), and the text/csv roster parser with the plan validation of the request
+// it writes, including the mapping of that validation's errors back into the CSV.
+//
+// Every input takes every path: a JSON body also goes through the CSV parser (and fails at its
+// header) and a CSV body through the JSON parser, so one corpus serves all. A request either
+// validates or is refused with a ProblemError (the harness passes only valid CSV query options, so
+// InvalidQueryParameter is a failure too); anything else (another exception, a crash, a sanitizer
+// report, an accepted request that breaks the core's invariants) aborts, which libFuzzer reports as
+// a crash. The optimiser itself is not run: it is expensive, and its input is what these checks
+// guarantee.
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "api/csv_roster.h"
+#include "api/optimize.h"
+#include "api/plan_request.h"
+#include "api/problem.h"
+#include "api/simulate.h"
+#include "api/simulation_request.h"
+
+namespace {
+
+using nlohmann::json;
+using namespace vigil;
+
+[[noreturn]] void fail(const char* what) {
+  std::fprintf(stderr, "fuzz_requests: invariant broken: %s\n", what);
+  std::abort();
+}
+
+void check(bool ok, const char* what) {
+  if (!ok) fail(what);
+}
+
+// A refusal must render as a problem document: a 4xx status, at least one error, and valid UTF-8
+// (the CLI serialises it strictly; json::dump() throws on invalid UTF-8), whatever bytes it quotes.
+void check_problem(const api::ProblemError& e) {
+  check(e.status() >= 400 && e.status() < 500, "a refusal has a 4xx status");
+  check(!e.errors().empty(), "a refusal names at least one error");
+  try {
+    (void)e.to_json().dump();
+  } catch (const json::exception&) {
+    fail("a problem document does not serialise (invalid UTF-8)");
+  }
+}
+
+bool sorted_disjoint(const std::vector<Interval>& v, double lo, double hi) {
+  double last = lo;
+  for (const Interval& i : v) {
+    if (!(std::isfinite(i.start) && std::isfinite(i.end) && i.start < i.end)) return false;
+    if (i.start < last || i.end > hi) return false;
+    last = i.end;
+  }
+  return true;
+}
+
+void check_scenario(const Scenario& s) {
+  check(std::isfinite(s.duration_hours) && s.duration_hours > 0 && s.duration_hours <= api::kMaxHorizonDays * 24,
+        "simulation horizon in (0, 60 d]");
+  check(s.clock_hour_at_start >= 0 && s.clock_hour_at_start < 24, "clock hour at start in [0, 24)");
+  check(std::isfinite(s.tau_hours) && s.tau_hours >= api::kMinTauHours && s.tau_hours <= api::kMaxTauHours,
+        "tau_hours in range");
+  check(std::isfinite(s.habitual_light.lux) && s.habitual_light.lux >= 0, "habitual lux finite");
+  check(sorted_disjoint(s.shifts, 0, s.duration_hours), "shifts sorted, disjoint, inside the horizon");
+  if (s.sleep) check(sorted_disjoint(*s.sleep, 0, s.duration_hours), "sleep sorted, disjoint, inside the horizon");
+  double last = 0;
+  for (const LightSegment& l : s.light) {
+    check(std::isfinite(l.lux) && l.lux >= 0 && l.start >= last && l.start < l.end && l.end <= s.duration_hours,
+          "light overrides sorted, disjoint, inside the horizon");
+    last = l.end;
+  }
+}
+
+void check_plan(const api::PreparedPlan& plan) {
+  const api::PlanRequest& r = plan.request;
+  check(plan.worker_count() >= 1 && plan.worker_count() <= api::kMaxWorkers, "1..50 workers");
+  check(std::isfinite(r.window_hours()) && r.window_hours() > 0 && r.window_hours() <= api::kMaxHorizonDays * 24,
+        "plan window in (0, 60 d]");
+  check(r.output_step_minutes > 0 && std::isfinite(r.output_step_minutes), "output step positive");
+  for (const api::PlanWorker& w : r.workers) {
+    const PlanProblem& p = w.problem;
+    check(!w.id.empty() && w.id.size() <= api::kMaxWorkerIdLength, "worker id length");
+    check(sorted_disjoint(p.shifts, 0, p.duration_hours), "plan shifts sorted, disjoint, inside the window");
+    check(p.shifts.size() <= api::kMaxShiftsPerWorker, "at most 200 shifts");
+    check(!p.light.empty() && p.light.front().start == 0 && std::abs(p.light.back().end - p.duration_hours) <= 1e-6,
+          "light cells cover the window");
+    for (std::size_t i = 0; i < p.light.size(); ++i) {
+      const LightCell& c = p.light[i];
+      check(c.start < c.end && (i == 0 || c.start == p.light[i - 1].end), "light cells contiguous");
+      check(std::isfinite(c.min_lux) && std::isfinite(c.max_lux) && 0 <= c.min_lux && c.min_lux <= c.max_lux,
+            "light cell bounds 0 <= min <= max");
+    }
+  }
+}
+
+void fuzz_json(std::string_view text) {
+  json request;
+  try {
+    request = api::parse_json_text(text);
+  } catch (const api::ProblemError& e) {
+    check_problem(e);
+    return;
+  }
+  try {
+    check_scenario(api::parse_simulation_request(request).scenario);
+  } catch (const api::ProblemError& e) {
+    check_problem(e);
+  }
+  try {
+    check_plan(api::prepare_optimization(request));
+  } catch (const api::ProblemError& e) {
+    check_problem(e);
+  }
+}
+
+void fuzz_csv(std::string_view text, const api::CsvRosterOptions& options) {
+  api::CsvRoster roster;
+  try {
+    roster = api::parse_csv_roster(text, options);
+  } catch (const api::InvalidQueryParameter&) {
+    fail("InvalidQueryParameter for valid query parameters");
+  } catch (const api::ProblemError& e) {
+    check_problem(e);
+    return;
+  }
+  // The server stores an accepted request as JSON text (sqlite_plan_store.cpp, strict dump).
+  (void)roster.request.dump();
+  try {
+    check_plan(api::prepare_optimization(roster.request));
+  } catch (const api::InvalidRequest& e) {
+    const api::InvalidRequest translated = roster.translate(e);
+    check_problem(translated);
+    for (const api::FieldError& f : translated.errors())
+      check(f.pointer.starts_with("/csv"), "a translated error points into the CSV");
+  }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  fuzz_json(text);
+  fuzz_csv(text, {});
+  api::CsvRosterOptions berlin;
+  berlin.objective = "cumulative_alertness";
+  berlin.timezone = "Europe/Berlin";
+  fuzz_csv(text, berlin);
+  return 0;
+}

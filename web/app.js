@@ -1,0 +1,809 @@
+// vigil's web page: edit or upload a roster, submit it to POST /v1/plans, follow its progress
+// (Server-Sent Events read with fetch, falling back to long-polling), and show each worker's plot,
+// schedule tables and downloads. Plain JavaScript, no dependencies, no inline code (the page is
+// served with a Content-Security-Policy that allows only 'self'). Every request goes through
+// api(), which sends `Authorization: Bearer <key>` once the server has asked for a key (401).
+'use strict';
+
+(() => {
+  const $ = (id) => document.getElementById(id);
+  const KEY_STORAGE = 'vigil.apiKey';
+  const BRIGHT_LIGHT_FRACTION = 0.5;  // as api/calendar_ics.h: kBrightLightFraction
+  const MIN_LIGHT_BLOCK_SECONDS = 5 * 60;  // kMinLightEventMinutes
+
+  // ---- state -----------------------------------------------------------------------------------
+
+  const state = {
+    planId: null,
+    follow: null,       // AbortController of the running follow-up
+    planText: null,     // the result document as the server sent it
+    plan: null,
+    updates: 0,         // status documents received for the current plan
+    statuses: [],       // the distinct statuses seen, in order
+  };
+
+  function setState(name) {
+    document.body.dataset.state = name;
+  }
+
+  // ---- the API ---------------------------------------------------------------------------------
+
+  class ApiError extends Error {
+    constructor(status, problem, message) {
+      super(message || (problem && (problem.detail || problem.title)) || 'HTTP ' + status);
+      this.status = status;
+      this.problem = problem;
+    }
+  }
+
+  function storedKey() {
+    try {
+      return sessionStorage.getItem(KEY_STORAGE) || '';
+    } catch (e) {
+      return '';
+    }
+  }
+
+  function storeKey(key) {
+    try {
+      if (key) sessionStorage.setItem(KEY_STORAGE, key);
+      else sessionStorage.removeItem(KEY_STORAGE);
+    } catch (e) {
+      // Storage disabled: the key lasts until the next prompt.
+    }
+    $('forget-key-button').hidden = !storedKey();
+  }
+
+  let keyPrompt = null;  // one dialog for concurrent 401s
+
+  function askForKey(message) {
+    if (keyPrompt) return keyPrompt;
+    keyPrompt = new Promise((resolve) => {
+      const dialog = $('key-dialog');
+      const form = $('key-form');
+      const input = $('key-input');
+      $('key-message').textContent = message;
+      input.value = '';
+      const finish = (value) => {
+        form.removeEventListener('submit', onSubmit);
+        $('key-cancel').removeEventListener('click', onCancel);
+        dialog.removeEventListener('cancel', onCancel);
+        if (dialog.open) dialog.close();
+        keyPrompt = null;
+        resolve(value);
+      };
+      const onSubmit = (event) => {
+        event.preventDefault();
+        const value = input.value.trim();
+        if (value) finish(value);
+        else input.focus();
+      };
+      const onCancel = (event) => {
+        event.preventDefault();
+        finish(null);
+      };
+      form.addEventListener('submit', onSubmit);
+      $('key-cancel').addEventListener('click', onCancel);
+      dialog.addEventListener('cancel', onCancel);
+      dialog.showModal();
+      input.focus();
+    });
+    return keyPrompt;
+  }
+
+  async function readProblem(response) {
+    const type = response.headers.get('Content-Type') || '';
+    let text = '';
+    try {
+      text = await response.text();
+    } catch (e) {
+      return null;
+    }
+    if (type.includes('json')) {
+      try {
+        return JSON.parse(text);
+      } catch (e) {
+        // fall through
+      }
+    }
+    return {title: 'HTTP ' + response.status + ' ' + response.statusText, detail: text.slice(0, 500)};
+  }
+
+  // fetch() with the API key; resolves to a successful Response, rejects with an ApiError (or the
+  // AbortError of `options.signal`). On 401 it asks for a key and tries again.
+  async function api(path, options = {}) {
+    for (let attempt = 0; ; ++attempt) {
+      const headers = new Headers(options.headers || {});
+      const key = storedKey();
+      if (key) headers.set('Authorization', 'Bearer ' + key);
+      let response;
+      try {
+        response = await fetch(path, {...options, headers, cache: 'no-store', credentials: 'omit'});
+      } catch (e) {
+        if (e.name === 'AbortError') throw e;
+        throw new ApiError(0, null, 'the server cannot be reached (' + e.message + ')');
+      }
+      if (response.status === 401 && attempt < 5) {
+        const problem = await readProblem(response);
+        const entered = await askForKey(key
+          ? 'The API key was not accepted (' + ((problem && problem.detail) || 'invalid') + '). Enter a valid key.'
+          : 'This server needs an API key. It is kept in this browser tab only (sessionStorage) and sent as ' +
+            'Authorization: Bearer.');
+        if (!entered) throw new ApiError(401, problem, 'an API key is needed to use this server');
+        storeKey(entered);
+        continue;
+      }
+      if (!response.ok) throw new ApiError(response.status, await readProblem(response));
+      return response;
+    }
+  }
+
+  // ---- errors ----------------------------------------------------------------------------------
+
+  function clearError() {
+    $('error').hidden = true;
+    $('error-list').replaceChildren();
+  }
+
+  function showError(error, context) {
+    const problem = error && error.problem;
+    const box = $('error');
+    $('error-title').textContent = (context ? context + ': ' : '') +
+      ((problem && problem.title) || (error && error.status ? 'HTTP ' + error.status : 'Error'));
+    $('error-detail').textContent = (problem && problem.detail) || (error && error.message) || String(error);
+    const list = $('error-list');
+    list.replaceChildren();
+    if (problem && Array.isArray(problem.errors)) {
+      for (const item of problem.errors) {
+        const li = document.createElement('li');
+        const where = item.parameter !== undefined ? item.parameter : (item.pointer || '(the whole document)');
+        const code = document.createElement('code');
+        code.textContent = where;
+        li.append(code, ': ' + (item.detail || ''));
+        li.dataset.pointer = item.pointer !== undefined ? item.pointer : '';
+        if (item.parameter !== undefined) li.dataset.parameter = item.parameter;
+        list.append(li);
+      }
+    }
+    box.dataset.status = error && error.status ? String(error.status) : '';
+    box.hidden = false;
+  }
+
+  // ---- the roster ------------------------------------------------------------------------------
+
+  function sampleRoster() {
+    return $('sample-roster').content.textContent.trim() + '\n';
+  }
+
+  function detectFormat(text) {
+    const chosen = $('format').value;
+    if (chosen !== 'auto') return chosen;
+    const t = text.replace(/^\uFEFF/, '').trimStart();
+    return t.startsWith('{') || t.startsWith('[') ? 'json' : 'csv';
+  }
+
+  function updateFormat() {
+    const format = detectFormat($('roster').value);
+    $('csv-options').disabled = format !== 'csv';
+    $('format-note').textContent = $('format').value === 'auto' ? '(looks like ' + format.toUpperCase() + ')' : '';
+  }
+
+  async function loadFile(file) {
+    if (!file) return;
+    try {
+      $('roster').value = await file.text();
+    } catch (e) {
+      showError(e, 'Cannot read ' + file.name);
+      return;
+    }
+    const name = file.name.toLowerCase();
+    $('format').value = name.endsWith('.csv') ? 'csv' : name.endsWith('.json') ? 'json' : 'auto';
+    updateFormat();
+  }
+
+  function planRequest() {
+    const text = $('roster').value;
+    if (detectFormat(text) === 'json') {
+      return {path: '/v1/plans', body: text, type: 'application/json'};
+    }
+    const query = new URLSearchParams();
+    const add = (name, id) => {
+      const v = $(id).value.trim();
+      if (v) query.set(name, v);
+    };
+    add('objective', 'csv-objective');
+    add('timezone', 'csv-timezone');
+    add('horizon_start', 'csv-horizon-start');
+    add('horizon_end', 'csv-horizon-end');
+    const q = query.toString();
+    return {path: '/v1/plans' + (q ? '?' + q : ''), body: text, type: 'text/csv'};
+  }
+
+  // ---- progress --------------------------------------------------------------------------------
+
+  function isFinished(status) {
+    return status === 'succeeded' || status === 'failed' || status === 'cancelled';
+  }
+
+  function showProgress(doc, via) {
+    if (!doc || doc.id !== state.planId) return;
+    state.updates += 1;
+    if (!state.statuses.includes(doc.status)) state.statuses.push(doc.status);
+    const section = $('progress-section');
+    section.hidden = false;
+    section.dataset.updates = String(state.updates);
+    section.dataset.statuses = state.statuses.join(' ');
+    section.dataset.status = doc.status;
+    $('plan-id').textContent = doc.id;
+    $('plan-status').textContent = doc.status;
+    if (via) $('progress-via').textContent = '(' + state.updates + ' update' + (state.updates === 1 ? '' : 's') +
+      ' via ' + via + ')';
+    const p = doc.progress || {};
+    const total = p.workers_total || 0;
+    const done = p.workers_done || 0;
+    const bar = $('progress-bar');
+    bar.max = Math.max(1, total);
+    bar.value = done;
+    $('progress-text').textContent = done + ' of ' + total + ' worker' + (total === 1 ? '' : 's') + ' done';
+    const body = $('progress-table').tBodies[0];
+    body.replaceChildren();
+    for (const w of p.workers || []) {
+      const tr = document.createElement('tr');
+      tr.dataset.worker = w.id;
+      tr.append(cell(w.id), cell(w.iteration === undefined ? '' : String(w.iteration)),
+        cell(typeof w.objective === 'number' ? w.objective.toFixed(3) : '–'));
+      body.append(tr);
+    }
+  }
+
+  // Follows the plan's events (fetch streaming) until its final status; null when the stream could
+  // not be used or ended early (the caller then long-polls).
+  async function followEvents(id, signal) {
+    let response;
+    try {
+      response = await api('/v1/plans/' + encodeURIComponent(id) + '/events',
+        {headers: {Accept: 'text/event-stream'}, signal});
+    } catch (e) {
+      if (e.name === 'AbortError' || (e instanceof ApiError && e.status === 401)) throw e;
+      return null;
+    }
+    const type = response.headers.get('Content-Type') || '';
+    if (!response.body || !type.startsWith('text/event-stream')) {
+      if (response.body) response.body.cancel().catch(() => {});
+      return null;
+    }
+    const reader = response.body.getReader();
+    const decoder = new TextDecoder();
+    let buffer = '';
+    let event = 'message';
+    let data = [];
+    try {
+      for (;;) {
+        const {value, done} = await reader.read();
+        if (done) return null;
+        buffer += decoder.decode(value, {stream: true});
+        let newline;
+        while ((newline = buffer.indexOf('\n')) >= 0) {
+          let line = buffer.slice(0, newline);
+          buffer = buffer.slice(newline + 1);
+          if (line.endsWith('\r')) line = line.slice(0, -1);
+          if (line === '') {
+            if (data.length) {
+              const doc = JSON.parse(data.join('\n'));
+              showProgress(doc, 'Server-Sent Events');
+              if (event === 'status' || isFinished(doc.status)) {
+                reader.cancel().catch(() => {});
+                return doc;
+              }
+            }
+            event = 'message';
+            data = [];
+            continue;
+          }
+          if (line.startsWith(':')) continue;
+          const colon = line.indexOf(':');
+          const field = colon < 0 ? line : line.slice(0, colon);
+          let val = colon < 0 ? '' : line.slice(colon + 1);
+          if (val.startsWith(' ')) val = val.slice(1);
+          if (field === 'event') event = val;
+          else if (field === 'data') data.push(val);
+        }
+      }
+    } catch (e) {
+      if (e.name === 'AbortError') throw e;
+      return null;
+    }
+  }
+
+  async function followLongPoll(id, signal) {
+    for (;;) {
+      const response = await api('/v1/plans/' + encodeURIComponent(id) + '?wait=10', {signal});
+      const doc = await response.json();
+      showProgress(doc, 'long-polling');
+      if (isFinished(doc.status)) return doc;
+    }
+  }
+
+  async function follow(id) {
+    const controller = new AbortController();
+    state.follow = controller;
+    $('cancel-button').disabled = false;
+    setState('running');
+    try {
+      let doc = await followEvents(id, controller.signal);
+      if (!doc) doc = await followLongPoll(id, controller.signal);
+      await finished(doc);
+    } catch (e) {
+      if (e.name === 'AbortError') return;
+      setState('error');
+      showError(e, 'Following plan ' + id);
+    } finally {
+      if (state.follow === controller) {
+        state.follow = null;
+        $('cancel-button').disabled = true;
+      }
+    }
+  }
+
+  async function finished(doc) {
+    $('cancel-button').disabled = true;
+    if (doc.status === 'succeeded') {
+      setState('loading');
+      const response = await api('/v1/plans/' + encodeURIComponent(doc.id) + '/result');
+      const text = await response.text();
+      state.planText = text;
+      state.plan = JSON.parse(text);
+      renderPlan(state.plan, doc.id);
+      setState('done');
+    } else if (doc.status === 'failed') {
+      setState('error');
+      const problem = doc.error && typeof doc.error === 'object' ? doc.error : {title: 'Plan failed',
+        detail: String(doc.error || 'the plan failed')};
+      showError(new ApiError(problem.status || 0, problem), 'Plan failed');
+    } else {
+      setState('cancelled');
+    }
+  }
+
+  async function submit(event) {
+    event.preventDefault();
+    if (state.follow) state.follow.abort();
+    clearError();
+    $('results').hidden = true;
+    $('workers').replaceChildren();
+    $('progress-section').hidden = true;
+    state.planId = null;
+    state.plan = null;
+    state.planText = null;
+    state.updates = 0;
+    state.statuses = [];
+    setState('submitting');
+    const request = planRequest();
+    const button = $('submit-button');
+    button.disabled = true;
+    let created;
+    try {
+      const response = await api(request.path, {method: 'POST', body: request.body,
+        headers: {'Content-Type': request.type, Accept: 'application/json'}});
+      created = await response.json();
+    } catch (e) {
+      setState('error');
+      showError(e, 'The roster was not accepted');
+      return;
+    } finally {
+      button.disabled = false;
+    }
+    state.planId = created.id;
+    showProgress(created, 'POST /v1/plans');
+    await follow(created.id);
+  }
+
+  async function cancelPlan() {
+    const id = state.planId;
+    if (!id) return;
+    $('cancel-button').disabled = true;
+    try {
+      const response = await api('/v1/plans/' + encodeURIComponent(id), {method: 'DELETE'});
+      const doc = await response.json();
+      if (state.follow) state.follow.abort();
+      showProgress(doc, 'DELETE');
+      setState('cancelled');
+    } catch (e) {
+      // 409: it finished meanwhile; the follow-up shows how.
+      if (!(e instanceof ApiError && e.status === 409)) showError(e, 'Cancelling plan ' + id);
+    }
+  }
+
+  // ---- times -----------------------------------------------------------------------------------
+
+  const DAYS = ['Sun', 'Mon', 'Tue', 'Wed', 'Thu', 'Fri', 'Sat'];
+  const MONTHS = ['Jan', 'Feb', 'Mar', 'Apr', 'May', 'Jun', 'Jul', 'Aug', 'Sep', 'Oct', 'Nov', 'Dec'];
+  const ISO = /^(\d{4})-(\d\d)-(\d\d)T(\d\d):(\d\d)(?::(\d\d)(?:\.\d+)?)?(Z|[+-]\d\d:\d\d)$/;
+
+  // {seconds (Unix), offset "+01:00", offsetMinutes} of an ISO-8601 time with an offset.
+  function parseTime(iso) {
+    const m = ISO.exec(iso);
+    if (!m) return null;
+    const offset = m[7] === 'Z' ? '+00:00' : m[7];
+    const sign = offset[0] === '-' ? -1 : 1;
+    const offsetMinutes = sign * (Number(offset.slice(1, 3)) * 60 + Number(offset.slice(4, 6)));
+    const local = Date.UTC(Number(m[1]), Number(m[2]) - 1, Number(m[3]), Number(m[4]), Number(m[5]), Number(m[6] || 0));
+    return {seconds: local / 1000 - offsetMinutes * 60, offset, offsetMinutes, iso};
+  }
+
+  const pad = (n) => String(n).padStart(2, '0');
+
+  // The local (roster) clock reading of a time, to the nearest minute: "Tue 03 Mar 07:00".
+  function localText(t) {
+    const d = new Date((Math.round(t.seconds / 60) + t.offsetMinutes) * 60000);
+    return DAYS[d.getUTCDay()] + ' ' + pad(d.getUTCDate()) + ' ' + MONTHS[d.getUTCMonth()] + ' ' +
+      pad(d.getUTCHours()) + ':' + pad(d.getUTCMinutes());
+  }
+
+  function durationText(seconds) {
+    const minutes = Math.round(seconds / 60);
+    const h = Math.floor(minutes / 60);
+    const m = minutes % 60;
+    return h ? h + ' h ' + pad(m) + ' min' : m + ' min';
+  }
+
+  function timeCell(t, windowOffset) {
+    const td = document.createElement('td');
+    const el = document.createElement('time');
+    el.dateTime = t.iso;
+    el.title = t.iso;
+    el.textContent = localText(t) + (t.offset !== windowOffset ? ' (UTC' + t.offset + ')' : '');
+    td.append(el);
+    td.dataset.time = t.iso;
+    return td;
+  }
+
+  // ---- the schedule ----------------------------------------------------------------------------
+
+  function spans(list) {
+    return (list || []).map((x) => ({start: parseTime(x.start), end: parseTime(x.end), item: x}))
+      .filter((s) => s.start && s.end)
+      .sort((a, b) => a.start.seconds - b.start.seconds);
+  }
+
+  // [a, b) minus the sorted spans `cut`.
+  function minus(a, b, cut) {
+    const out = [];
+    let from = a;
+    for (const c of cut) {
+      if (c.end.seconds <= from.seconds) continue;
+      if (c.start.seconds >= b.seconds) break;
+      if (c.start.seconds > from.seconds) out.push({start: from, end: c.start});
+      if (c.end.seconds > from.seconds) from = c.end;
+      if (from.seconds >= b.seconds) break;
+    }
+    if (from.seconds < b.seconds) out.push({start: from, end: b});
+    return out;
+  }
+
+  // Maximal stretches of the light where keep(lux) holds, outside `cut`, as the calendar has them.
+  function lightBlocks(light, cut, keep) {
+    const blocks = [];
+    for (const seg of light) {
+      const lux = seg.item.lux;
+      if (!keep(lux)) continue;
+      for (const piece of minus(seg.start, seg.end, cut)) {
+        const last = blocks[blocks.length - 1];
+        const length = piece.end.seconds - piece.start.seconds;
+        if (last && Math.abs(last.end.seconds - piece.start.seconds) < 1) {
+          last.end = piece.end;
+          last.integral += lux * length;
+        } else {
+          blocks.push({start: piece.start, end: piece.end, integral: lux * length});
+        }
+      }
+    }
+    return blocks
+      .filter((b) => b.end.seconds - b.start.seconds >= MIN_LIGHT_BLOCK_SECONDS - 1e-6)
+      .map((b) => ({start: b.start, end: b.end, lux: b.integral / (b.end.seconds - b.start.seconds)}));
+  }
+
+  const CAUSES = {
+    scheduled: 'as planned',
+    comfort_limit: 'at the edge of the comfortable window',
+    shift_end: "at the shift's end",
+    shift_start: "at the shift's start",
+    window_start: 'already asleep when the plan starts',
+    window_end: 'still asleep when the plan ends',
+  };
+  const cause = (c) => CAUSES[c] || c || '';
+
+  // One worker's schedule: rows {type, start, end, lux?, note}, sorted by start.
+  function schedule(plan, worker) {
+    const sleep = spans(worker.sleep_episodes);
+    const shifts = spans(worker.shifts);
+    const light = spans(worker.light);
+    let maxLux = 0;
+    for (const l of light) maxLux = Math.max(maxLux, l.item.lux);
+    const requested = plan.request && plan.request.light && plan.request.light.max_lux;
+    if (typeof requested === 'number') maxLux = requested;
+    const threshold = BRIGHT_LIGHT_FRACTION * maxLux;
+    const rows = [];
+    for (const s of shifts) rows.push({type: 'shift', order: 0, start: s.start, end: s.end, note: 'shift'});
+    for (const s of sleep) {
+      const nap = s.item.kind === 'nap';
+      rows.push({type: nap ? 'nap' : 'sleep', order: 1, start: s.start, end: s.end,
+        note: (nap ? 'Nap' : 'Main sleep') + ': falls asleep ' + cause(s.item.onset_cause) + ', wakes ' +
+          cause(s.item.wake_cause)});
+    }
+    if (maxLux > 0) {
+      for (const b of lightBlocks(light, sleep, (lux) => lux > 0 && lux >= threshold))
+        rows.push({type: 'bright_light', order: 2, start: b.start, end: b.end, lux: b.lux,
+          note: 'Seek bright light (about ' + Math.round(b.lux) + ' lux at the eye)'});
+    }
+    const busy = sleep.concat(shifts).sort((a, b) => a.start.seconds - b.start.seconds);
+    for (const b of lightBlocks(light, busy, (lux) => lux <= 0))
+      rows.push({type: 'avoid_light', order: 3, start: b.start, end: b.end, lux: 0,
+        note: 'Avoid light: dim light / blue-blocking glasses'});
+    rows.sort((a, b) => a.start.seconds - b.start.seconds || a.order - b.order);
+    return rows;
+  }
+
+  function csvField(value) {
+    const s = value === undefined || value === null ? '' : String(value);
+    return /[",\r\n]/.test(s) ? '"' + s.replace(/"/g, '""') + '"' : s;
+  }
+
+  function scheduleCsv(workerId, rows) {
+    const lines = ['worker,type,start,end,duration_hours,lux,note'];
+    for (const r of rows) {
+      lines.push([workerId, r.type, r.start.iso, r.end.iso, ((r.end.seconds - r.start.seconds) / 3600).toFixed(4),
+        r.lux === undefined ? '' : Math.round(r.lux), r.note].map(csvField).join(','));
+    }
+    return lines.join('\r\n') + '\r\n';
+  }
+
+  // ---- rendering -------------------------------------------------------------------------------
+
+  function cell(text, tag = 'td') {
+    const el = document.createElement(tag);
+    el.textContent = text;
+    return el;
+  }
+
+  function table(caption, headers, className) {
+    const t = document.createElement('table');
+    t.className = className;
+    t.createCaption().textContent = caption;
+    const tr = t.createTHead().insertRow();
+    for (const h of headers) {
+      const th = cell(h, 'th');
+      th.scope = 'col';
+      tr.append(th);
+    }
+    t.createTBody();
+    return t;
+  }
+
+  function fixed(v, digits) {
+    return typeof v === 'number' && isFinite(v) ? v.toFixed(digits) : '–';
+  }
+
+  const SUMMARY_ROWS = [
+    ['objective', 'Objective (alertness·h)', 2],
+    ['mean_alertness_on_shift', 'Mean alertness on shift (model A)', 3],
+    ['min_alertness_on_shift', 'Lowest alertness on shift (model A)', 3],
+    ['shift_alertness', 'Alertness on shift, integrated (A·h)', 2],
+    ['cumulative_alertness', 'Alertness over the horizon, integrated (A·h)', 2],
+    ['hours_below_zero_on_shift', 'Hours on shift with A < 0', 2],
+    ['mean_vas_on_shift', 'Mean VAS on shift, 0–100 (model prediction)', 1],
+    ['mean_sss_on_shift', 'Mean SSS on shift, 1–7 (model prediction)', 2],
+    ['sleep_hours', 'Sleep (h)', 2],
+    ['nap_hours', 'Naps (h)', 2],
+    ['sleep_episodes', 'Sleep episodes', 0],
+    ['naps', 'Naps', 0],
+    ['nwti_hours', 'Awake under high sleep pressure, NWTI (h)', 2],
+    ['phase_shift_hours', 'Body-clock phase shift (h, negative = delayed)', 2],
+  ];
+
+  function summaryTable(worker) {
+    const t = table('Summary over the horizon', ['', 'plan', 'spontaneous baseline'], 'summary');
+    const plan = worker.summary || {};
+    const base = (worker.baselines && worker.baselines.spontaneous && worker.baselines.spontaneous.summary) || {};
+    for (const [key, label, digits] of SUMMARY_ROWS) {
+      if (plan[key] === undefined && base[key] === undefined) continue;
+      const tr = t.tBodies[0].insertRow();
+      tr.dataset.key = key;
+      const th = cell(label, 'th');
+      th.scope = 'row';
+      tr.append(th, cell(fixed(plan[key], digits)), cell(fixed(base[key], digits)));
+      if (key.startsWith('mean_vas') || key.startsWith('mean_sss')) tr.className = 'prediction';
+    }
+    return t;
+  }
+
+  function scheduleTables(rows, windowOffset) {
+    const sleep = table('Sleep and naps', ['', 'from', 'to', 'duration', 'falls asleep / wakes'], 'sleep');
+    const light = table('Light', ['', 'from', 'to', 'duration', 'what to do'], 'light');
+    const shifts = table('Shifts', ['', 'from', 'to', 'duration'], 'shifts');
+    for (const r of rows) {
+      const target = r.type === 'shift' ? shifts : r.type === 'sleep' || r.type === 'nap' ? sleep : light;
+      const tr = target.tBodies[0].insertRow();
+      tr.dataset.type = r.type;
+      tr.dataset.start = r.start.iso;
+      tr.dataset.end = r.end.iso;
+      const label = {shift: 'Shift', sleep: 'Sleep', nap: 'Nap', bright_light: 'Bright light',
+        avoid_light: 'Avoid light'}[r.type];
+      tr.className = r.type;
+      tr.append(cell(label), timeCell(r.start, windowOffset), timeCell(r.end, windowOffset),
+        cell(durationText(r.end.seconds - r.start.seconds)));
+      if (r.type === 'shift') continue;
+      if (r.type === 'bright_light') tr.append(cell('Seek bright light, about ' + Math.round(r.lux) +
+        ' lux at the eye (daylight, a light box or bright room light)'));
+      else if (r.type === 'avoid_light') tr.append(cell('Keep the light dim, or wear blue-blocking glasses outdoors'));
+      else tr.append(cell(r.note.replace(/^[^:]*: /, '')));
+    }
+    return [sleep, light, shifts];
+  }
+
+  function saveBlob(blob, filename) {
+    const url = URL.createObjectURL(blob);
+    const a = document.createElement('a');
+    a.href = url;
+    a.download = filename;
+    a.hidden = true;
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 60000);
+  }
+
+  function button(text, className, onClick) {
+    const b = document.createElement('button');
+    b.type = 'button';
+    b.textContent = text;
+    b.className = className;
+    b.addEventListener('click', async () => {
+      b.disabled = true;
+      try {
+        await onClick();
+      } catch (e) {
+        showError(e, text);
+      } finally {
+        b.disabled = false;
+      }
+    });
+    return b;
+  }
+
+  function workerUrl(planId, workerId, leaf) {
+    return '/v1/plans/' + encodeURIComponent(planId) + '/workers/' + encodeURIComponent(workerId) + '/' + leaf;
+  }
+
+  async function loadPlot(container, planId, workerId) {
+    try {
+      const response = await api(workerUrl(planId, workerId, 'plot.svg'), {headers: {Accept: 'image/svg+xml'}});
+      const text = await response.text();
+      const doc = new DOMParser().parseFromString(text, 'image/svg+xml');
+      const svg = doc.documentElement;
+      if (svg.localName !== 'svg' || doc.getElementsByTagName('parsererror').length)
+        throw new Error('the plot is not an SVG document');
+      svg.removeAttribute('width');
+      svg.removeAttribute('height');
+      svg.setAttribute('role', 'img');
+      container.replaceChildren(document.importNode(svg, true));
+      container.dataset.loaded = 'true';
+      return text;
+    } catch (e) {
+      container.textContent = 'The plot could not be loaded: ' + e.message;
+      container.dataset.loaded = 'error';
+      return null;
+    }
+  }
+
+  function renderPlan(plan, planId) {
+    const results = $('results');
+    const list = $('workers');
+    list.replaceChildren();
+    const planWindow = plan.window || {};
+    const start = parseTime(planWindow.start || '');
+    const end = parseTime(planWindow.end || '');
+    const windowOffset = start ? start.offset : '+00:00';
+    const zone = plan.timezone || (plan.request && plan.request.timezone);
+    const objective = plan.request && plan.request.objective;
+    $('results-note').textContent = 'Plan ' + planId + (objective ? ', objective ' + objective.replace(/_/g, ' ') : '') +
+      (start && end ? ', window ' + localText(start) + ' to ' + localText(end) : '') +
+      '. Times are local to ' + (zone ? zone : 'the roster (UTC' + windowOffset + ')') +
+      '; an offset is shown where it differs from UTC' + windowOffset + '.';
+    for (const worker of plan.workers || []) {
+      const section = document.createElement('section');
+      section.className = 'worker';
+      section.dataset.worker = worker.id;
+      const h = document.createElement('h3');
+      h.textContent = worker.id;
+      section.append(h);
+      for (const w of worker.warnings || []) {
+        const p = document.createElement('p');
+        p.className = 'warning';
+        p.textContent = 'Warning: ' + (typeof w === 'string' ? w : (w.detail || JSON.stringify(w)));
+        section.append(p);
+      }
+      const plot = document.createElement('div');
+      plot.className = 'plot';
+      plot.textContent = 'Loading the plot…';
+      section.append(plot);
+      let svgText = null;
+      const rows = schedule(plan, worker);
+      const downloads = document.createElement('div');
+      downloads.className = 'row downloads';
+      downloads.append(
+        button('Schedule (CSV)', 'download-csv', () =>
+          saveBlob(new Blob([scheduleCsv(worker.id, rows)], {type: 'text/csv'}), 'vigil-' + worker.id + '-schedule.csv')),
+        button('Calendar (.ics)', 'download-ics', async () => {
+          const response = await api(workerUrl(planId, worker.id, 'schedule.ics'), {headers: {Accept: 'text/calendar'}});
+          saveBlob(await response.blob(), 'vigil-' + worker.id + '.ics');
+        }),
+        button('Plot (SVG)', 'download-svg', async () => {
+          if (!svgText) {
+            const response = await api(workerUrl(planId, worker.id, 'plot.svg'), {headers: {Accept: 'image/svg+xml'}});
+            svgText = await response.text();
+          }
+          saveBlob(new Blob([svgText], {type: 'image/svg+xml'}), 'vigil-' + worker.id + '.svg');
+        }));
+      section.append(downloads);
+      const summary = summaryTable(worker);
+      section.append(summary);
+      if (worker.improvement) {
+        const p = document.createElement('p');
+        p.className = 'improvement';
+        const i = worker.improvement;
+        p.textContent = 'Objective gained over the baselines (alertness·h): ' +
+          [['spontaneous sleep', i.vs_spontaneous], ['the periodic guess', i.vs_periodic_guess], ['CNS', i.vs_cns]]
+            .filter((x) => typeof x[1] === 'number').map((x) => fixed(x[1], 2) + ' vs ' + x[0]).join(', ') + '.';
+        section.append(p);
+      }
+      const note = document.createElement('p');
+      note.className = 'note predictions-note';
+      note.textContent = 'Model predictions: ' + (worker.predictions_note ||
+        'VAS and SSS are predicted from the model’s alertness, not measured') + '.';
+      section.append(note);
+      section.append(...scheduleTables(rows, windowOffset));
+      list.append(section);
+      loadPlot(plot, planId, worker.id).then((text) => {
+        if (text) svgText = text;
+      });
+    }
+    results.hidden = false;
+  }
+
+  // ---- set-up ----------------------------------------------------------------------------------
+
+  function init() {
+    const roster = $('roster');
+    roster.value = sampleRoster();
+    updateFormat();
+    roster.addEventListener('input', updateFormat);
+    $('format').addEventListener('change', updateFormat);
+    $('sample-button').addEventListener('click', () => {
+      roster.value = sampleRoster();
+      $('format').value = 'auto';
+      updateFormat();
+    });
+    $('roster-file').addEventListener('change', (e) => loadFile(e.target.files[0]));
+    roster.addEventListener('dragover', (e) => e.preventDefault());
+    roster.addEventListener('drop', (e) => {
+      if (e.dataTransfer && e.dataTransfer.files.length) {
+        e.preventDefault();
+        loadFile(e.dataTransfer.files[0]);
+      }
+    });
+    $('roster-form').addEventListener('submit', submit);
+    $('cancel-button').addEventListener('click', cancelPlan);
+    $('forget-key-button').addEventListener('click', () => storeKey(''));
+    $('forget-key-button').hidden = !storedKey();
+    $('download-plan-json').addEventListener('click', () => {
+      if (state.planText) {
+        saveBlob(new Blob([state.planText], {type: 'application/json'}), 'vigil-plan-' + state.planId + '.json');
+      }
+    });
+    setState('idle');
+    document.documentElement.dataset.ready = 'true';
+  }
+
+  init();
+})();
