@@ -25,7 +25,6 @@ import math
 import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -34,40 +33,22 @@ import time
 import unittest
 import xml.etree.ElementTree as ET
 
+import http_integration_test as it
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-BINARY = None  # set from --binary
 BROWSER = None  # the Browser all cases share, started in main()
 SKIP = 77
 
 # ---- vigil serve ------------------------------------------------------------------------------
 
 
-class Server:
-    """`vigil serve --port 0 --memory ARGS`; the port is read from its log; stop() sends SIGTERM."""
+class Server(it.Server):
+    """The integration tests' `vigil serve --port 0 --memory --workers 2 ARGS` (port read from its
+    log, stopped by SIGTERM), with the page's URL and a plain (status, headers, body) request."""
 
     def __init__(self, *args):
-        self.args = [BINARY, "serve", "--port", "0", "--memory", "--workers", "2", *args]
-        self.proc = subprocess.Popen(self.args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.PIPE, text=True, errors="replace")
-        self.lines = []
-        self.port = None
-        ready = threading.Event()
-
-        def pump():
-            for line in self.proc.stderr:
-                self.lines.append(line.rstrip("\n"))
-                m = re.search(r"listening on http://127\.0\.0\.1:(\d+)", line)
-                if m and self.port is None:
-                    self.port = int(m.group(1))
-                    ready.set()
-            ready.set()
-
-        self.reader = threading.Thread(target=pump, daemon=True)
-        self.reader.start()
-        if not ready.wait(15) or self.port is None:
-            self.proc.kill()
-            raise RuntimeError("vigil serve did not report its port; log:\n" + "\n".join(self.lines))
+        super().__init__("--memory", "--workers", "2", *args)
         self.url = "http://127.0.0.1:%d" % self.port
 
     def request(self, method, path, body=None, headers=None):
@@ -80,16 +61,7 @@ class Server:
             conn.close()
 
     def stop(self):
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(15)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        self.reader.join(5)
-        self.proc.stderr.close()
-        return self.proc.returncode
+        return super().stop(15)[0]
 
 
 # ---- Chromium over the DevTools protocol ------------------------------------------------------
@@ -715,11 +687,11 @@ def skip(message):
 
 
 def main():
-    global BINARY, BROWSER
+    global BROWSER
     parser = argparse.ArgumentParser()
     parser.add_argument("--binary", required=True)
     args, rest = parser.parse_known_args()
-    BINARY = os.path.abspath(args.binary)
+    it.BINARY = os.path.abspath(args.binary)
     chromium = find_chromium()
     if chromium is None:
         skip("no Chromium found (Debian: apt-get install chromium; or set VIGIL_CHROMIUM)")
