@@ -133,14 +133,20 @@ Target split_target(std::string_view target) {
   return t;
 }
 
-// A 400 problem naming a query parameter: errors [{pointer: "", parameter, detail}].
-HttpResponse parameter_problem(const std::string& parameter, const std::string& detail) {
-  json problem = {{"type", std::string(kProblemBase) + "invalid-parameter"},
-                  {"title", "Invalid query parameter"},
+// A 400 problem about a named part of the request outside the body (a query parameter or a
+// header): errors [{pointer: "", parameter: name, detail}].
+HttpResponse named_problem(std::string_view kind, std::string_view title, const std::string& name,
+                           const std::string& detail) {
+  json problem = {{"type", std::string(kProblemBase) + std::string(kind)},
+                  {"title", title},
                   {"status", 400},
-                  {"detail", parameter + ": " + detail},
-                  {"errors", json::array({{{"pointer", ""}, {"parameter", parameter}, {"detail", detail}}})}};
+                  {"detail", name + ": " + detail},
+                  {"errors", json::array({{{"pointer", ""}, {"parameter", name}, {"detail", detail}}})}};
   return problem_response(problem);
+}
+
+HttpResponse parameter_problem(const std::string& parameter, const std::string& detail) {
+  return named_problem("invalid-parameter", "Invalid query parameter", parameter, detail);
 }
 
 std::optional<long> parse_integer(const std::string& text) {
@@ -360,12 +366,7 @@ bool valid_idempotency_key(const std::string& key) {
 }
 
 HttpResponse header_problem(const std::string& header, const std::string& detail) {
-  json problem = {{"type", std::string(kProblemBase) + "invalid-header"},
-                  {"title", "Invalid header"},
-                  {"status", 400},
-                  {"detail", header + ": " + detail},
-                  {"errors", json::array({{{"pointer", ""}, {"parameter", header}, {"detail", detail}}})}};
-  return problem_response(problem);
+  return named_problem("invalid-header", "Invalid header", header, detail);
 }
 
 // The token of `Authorization: Bearer <token>`, or "" when the header is absent or another scheme.
