@@ -32,7 +32,7 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 add_compile_options(-fno-math-errno)
 
 # core/: the science. No HTTP, no JSON.
-file(GLOB VIGIL_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/*.cpp)
+file(GLOB VIGIL_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/internal/*.cpp)
 add_library(vigil_core STATIC ${VIGIL_CORE_SOURCES})
 target_include_directories(vigil_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vigil_core PUBLIC Eigen3::Eigen SUNDIALS::cvode SUNDIALS::nvecserial
@@ -44,10 +44,14 @@ file(GLOB VIGIL_API_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/api/*.cpp)
 add_library(vigil_api STATIC ${VIGIL_API_SOURCES})
 target_link_libraries(vigil_api PUBLIC vigil_core nlohmann_json::nlohmann_json date::date-tz)
 
-# server/: the `vigil` binary. Everything but main.cpp (subcommands, the plan service, the HTTP
-# layer) is the vigil_server library, which the unit tests link too.
+# paper/: the seed paper's scenarios and printed figures (header-only, shared by the tests and the
+# optimizer bench) and the reproduction report behind `vigil reproduce`.
+add_library(vigil_paper STATIC ${CMAKE_SOURCE_DIR}/paper/reproduce.cpp)
+target_link_libraries(vigil_paper PUBLIC vigil_api)
+
+# server/: the HTTP service (plan jobs, stores, routes, sessions) as the vigil_server library, which
+# the program and the unit tests link.
 file(GLOB VIGIL_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/*.cpp)
-list(REMOVE_ITEM VIGIL_SERVER_SOURCES ${CMAKE_SOURCE_DIR}/server/main.cpp)
 add_library(vigil_server STATIC ${VIGIL_SERVER_SOURCES})
 target_link_libraries(vigil_server PUBLIC vigil_api Boost::headers Threads::Threads spdlog::spdlog SQLite::SQLite3)
 # GET /openapi.yaml serves the repository's openapi.yaml, embedded at build time.
@@ -73,8 +77,10 @@ foreach(web_file index.html app.js app.css favicon.svg)
   target_sources(vigil_server PRIVATE ${web_cpp})
 endforeach()
 target_compile_definitions(vigil_server PUBLIC VIGIL_VERSION="${PROJECT_VERSION}")
-add_executable(vigil ${CMAKE_SOURCE_DIR}/server/main.cpp)
-target_link_libraries(vigil PRIVATE vigil_server CLI11::CLI11)
+# cli/: the `vigil` program and its subcommands (serve, simulate, optimize, reproduce).
+file(GLOB VIGIL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cli/*.cpp)
+add_executable(vigil ${VIGIL_CLI_SOURCES})
+target_link_libraries(vigil PRIVATE vigil_server vigil_paper CLI11::CLI11)
 
 if(VIGIL_BUILD_TESTS)
   enable_testing()

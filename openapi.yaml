@@ -34,7 +34,7 @@ info:
     `POST /v1/simulations` offers more than one); a body over the server's limit
     (`--body-limit`, default 1 MiB) is 413; request headers over 16 KiB are 431; a request that is
     not valid HTTP/1.1 is 400; a client that does not send its whole request within
-    `--request-timeout` (default 30 s) is disconnected. `Expect: 100-continue` is honoured: the
+    `--request-timeout` (default 30 s) is disconnected. `Expect: 100-continue` is honored: the
     server answers 100 Continue, or the final error at once if it would refuse the body.
 
     **Request ids.** A client may send `X-Request-Id` (characters other than letters, digits and
@@ -368,7 +368,7 @@ paths:
       tags: [plans]
       summary: Cancel a queued or running plan.
       description: |
-        A queued plan is cancelled at once; a running one stops at its optimiser's next iteration
+        A queued plan is cancelled at once; a running one stops at its optimizer's next iteration
         (well within 200 ms). The record is kept with status `cancelled`.
       security: [{}, {bearerAuth: []}]
       responses:
@@ -467,7 +467,7 @@ paths:
         block's mean) and per light-avoidance block (0 lux while awake and off shift: "Avoid
         light: dim light / blue-blocking glasses"); light blocks under 5 minutes are left out.
         Times are UTC (`DTSTART:20260302T070000Z`); UIDs are stable for a plan window and worker
-        (re-importing a re-optimised plan replaces the events); `DTSTAMP` is the plan's finish
+        (re-importing a re-optimized plan replaces the events); `DTSTAMP` is the plan's finish
         time, so every download is the same file. Lines end in CRLF and are folded at 75 octets.
       security: [{}, {bearerAuth: []}]
       responses:
@@ -576,7 +576,7 @@ paths:
         The Prometheus text format (0.0.4): `vigil_http_requests_total{route,method,code}`,
         `vigil_http_request_duration_seconds{route}` (histogram), `vigil_http_connections`,
         `vigil_plan_queue_depth`, `vigil_plans_running`, `vigil_plans_finished_total{outcome}`
-        and `vigil_optimiser_seconds_total`.
+        and `vigil_optimizer_seconds_total`.
       responses:
         '200':
           description: The metrics.
@@ -960,7 +960,7 @@ components:
           description: Says that `vas`, `sss` and the summaries' `mean_vas_on_shift` / `mean_sss_on_shift` are model predictions.
         light:
           type: array
-          description: Contiguous segments covering the plan window (equal neighbours merged).
+          description: Contiguous segments covering the plan window (equal neighbors merged).
           items: {$ref: '#/components/schemas/LightSegment'}
         sleep_episodes:
           type: array
@@ -1070,7 +1070,7 @@ components:
                 required: [id, iteration, objective]
                 properties:
                   id: {type: string}
-                  iteration: {type: integer, minimum: 0, description: Optimiser iterations so far.}
+                  iteration: {type: integer, minimum: 0, description: Optimizer iterations so far.}
                   objective:
                     $ref: '#/components/schemas/NumberOrNull'
                     description: The best objective so far; null before the first iteration.

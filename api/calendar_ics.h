@@ -14,7 +14,7 @@
 //
 // Every event has UID "<16 hex digits>-<kind>-<n>@vigil" (kind sleep, light or dark; n counts
 // from 1 within the kind), where the hex digits are a 64-bit FNV-1a hash of the plan window and the
-// worker id: re-exporting the same plan gives the same UIDs, and importing a re-optimised plan of
+// worker id: re-exporting the same plan gives the same UIDs, and importing a re-optimized plan of
 // the same window replaces the events. DTSTAMP, DTSTART and DTEND are UTC ("20260302T070000Z").
 // Lines end in CRLF, are folded at 75 octets (never inside a UTF-8 sequence), and TEXT values
 // escape backslash, ';', ',' and newlines.

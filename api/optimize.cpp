@@ -18,7 +18,7 @@ namespace {
 constexpr double kModelStepHours = 1.0 / 60.0;
 
 // The plan is written to the second, so its switches must lie on whole seconds to be read back
-// unchanged (the optimiser's final pass already puts them there; this makes it exact in the
+// unchanged (the optimizer's final pass already puts them there; this makes it exact in the
 // representation the simulate request's parser produces, k / 3600).
 PlanSchedule on_whole_seconds(PlanSchedule schedule) {
   std::vector<PlannedEpisode> kept;

@@ -1,4 +1,4 @@
-// The optimize operation end to end: JSON plan request -> validated PlanProblems -> core optimiser
+// The optimize operation end to end: JSON plan request -> validated PlanProblems -> core optimizer
 // and baselines -> the plan's trace through the simulate operation -> JSON plan response. Shared by
 // the CLI and the HTTP service's plan jobs (which need the progress and cancel hooks).
 //
@@ -22,7 +22,7 @@
 namespace vigil::api {
 
 struct OptimizeHooks {
-  // Called after every optimiser iteration with the worker's index in the request and the best
+  // Called after every optimizer iteration with the worker's index in the request and the best
   // objective so far. May be empty.
   std::function<void(int worker, const PlanProgress& progress)> progress;
   // Polled between iterations. Once it is true the current worker's run stops with its best plan
@@ -33,14 +33,14 @@ struct OptimizeHooks {
 
 // The hooks of one worker's run (plan_worker).
 struct WorkerHooks {
-  // Called after every optimiser iteration of this worker with the best objective so far, on the
+  // Called after every optimizer iteration of this worker with the best objective so far, on the
   // thread running plan_worker. May be empty.
   std::function<void(const PlanProgress& progress)> progress;
   // Polled between iterations; once true the run stops with its best plan so far (already true at
   // the start: the first plan at once), saying "cancelled" in optimizer.termination and warnings.
   const std::atomic<bool>* cancel = nullptr;
   // When true, a cancelled run does not finish its plan: plan_worker throws PlanCancelled as soon as
-  // it sees the cancel flag (before the optimiser, or right after it), skipping the baselines and
+  // it sees the cancel flag (before the optimizer, or right after it), skipping the baselines and
   // the trace. For a service that discards cancelled work.
   bool abandon_on_cancel = false;
 };

@@ -213,7 +213,7 @@ void read_worker(Reader& r, Problems& problems, const json& item, const std::str
   });
   r.reject_overlaps(shifts);
   if (objective_ok && request.objective == PlanObjective::kShiftAlertness) {
-    // Without shifts the objective is 0 whatever the schedule: nothing to optimise.
+    // Without shifts the objective is 0 whatever the schedule: nothing to optimize.
     if (!has_shifts)
       problems.add(pointer_append(pointer, "shifts"), "required with the objective shift_alertness");
     else if (const json& list = item.at("shifts"); list.is_array() && list.empty())

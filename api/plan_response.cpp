@@ -144,11 +144,11 @@ json render_worker_plan(const PlanRequest& request, const PlanWorker& worker, co
   switch (plan.outcome.termination) {
     case PlanTermination::kConverged: break;
     case PlanTermination::kIterationLimit:
-      warnings.push_back("the optimiser used up its iteration budget before every start converged; the plan is the "
+      warnings.push_back("the optimizer used up its iteration budget before every start converged; the plan is the "
                          "best one found");
       break;
     case PlanTermination::kCancelled:
-      warnings.push_back("the optimisation was cancelled; the plan is the best one found until then");
+      warnings.push_back("the optimization was cancelled; the plan is the best one found until then");
       break;
   }
   const double spontaneous = plan.spontaneous.metrics.objective;

@@ -1,4 +1,4 @@
-// The plan response of `vigil optimize`: the optimised schedules written back in the request's terms
+// The plan response of `vigil optimize`: the optimized schedules written back in the request's terms
 // (ISO-8601 times in the request's clock: the horizon start's offset, or with a timezone the zone's
 // offset at each instant; wire names).
 //
@@ -59,7 +59,7 @@ struct EvaluatedSchedule {
 
 // Everything computed for one worker.
 struct WorkerPlan {
-  PlanOutcome outcome;        // as the optimiser returned it (its schedule is superseded by `plan`)
+  PlanOutcome outcome;        // as the optimizer returned it (its schedule is superseded by `plan`)
   EvaluatedSchedule plan;     // the plan as written: switches on whole seconds, sampled like the trace
   EvaluatedSchedule spontaneous, periodic_guess, cns;
   nlohmann::json simulation;  // run_simulation(plan_simulation_request(...))

@@ -535,7 +535,7 @@ std::string render_plan_svg(const json& plan, const std::string& worker_id) {
   f.t0 = time_of(window->value("start", json()), what);
   f.t1 = time_of(window->value("end", json()), what);
   if (!(f.t1 > f.t0)) not_a(what, "its window is empty");
-  f.series.push_back(series_of(*trace, *trace, "plan", "optimised plan", "#000000", "", 1.8, what));
+  f.series.push_back(series_of(*trace, *trace, "plan", "optimized plan", "#000000", "", 1.8, what));
   const json* baselines = find(*worker, "baselines");
   const json* spontaneous = baselines ? find(*baselines, "spontaneous") : nullptr;
   const json* baseline_trace = spontaneous ? find(*spontaneous, "trace") : nullptr;

@@ -23,7 +23,7 @@ std::string summarize(const std::vector<FieldError>& errors) {
 // `s` with every byte that does not begin a well-formed UTF-8 sequence replaced by U+FFFD, as
 // nlohmann's error_handler_t::replace does. Details may quote what the client sent (a parser
 // message quotes the bytes it stopped at, a CSV field is any bytes), and a problem document must
-// serialise whatever it holds: json::dump() throws on invalid UTF-8.
+// serialize whatever it holds: json::dump() throws on invalid UTF-8.
 std::string valid_utf8(std::string_view s) {
   std::string out;
   out.reserve(s.size());

@@ -14,7 +14,7 @@ namespace vigil::api {
 namespace {
 
 // Alertness at each observation. The model's alertness is only defined while awake, so an
-// observation during modelled sleep is the user's error, reported at its time.
+// observation during modeled sleep is the user's error, reported at its time.
 std::vector<double> alertness_at_observations(const SimulationRequest& request, const SimulationResult& result) {
   Problems problems;
   std::vector<double> alertness;

@@ -1,12 +1,12 @@
-// Cost of the optimiser (issue 3, item 9), on the paper's scenarios (server/paper_scenarios.h):
+// Cost of the optimizer (issue 3, item 9), on the paper's scenarios (paper/scenarios.h):
 //   (a) time to reach the paper-GD's final objective: the default method against `gradient_descent`
 //       on the three-night scenarios, with and without naps (target: >= 10x faster);
 //   (b) median wall time of one three-night plan on one core (target: <= 50 ms);
 //   (c) cost against horizon length: night-shift rosters of 3, 7, 14 and 28 days (target: close to
 //       linear in the number of days).
 // Times are wall-clock medians of repeated runs after a warm-up. The entrained start state is
-// memoised in-process (core/entrainment.h), so every timed run after the warm-up reuses it: the
-// figures are the optimiser's, not the entrainment's (~25 ms once per habitual light and clock).
+// memoized in-process (core/internal/entrainment.h), so every timed run after the warm-up reuses it: the
+// figures are the optimizer's, not the entrainment's (~25 ms once per habitual light and clock).
 // Run on one core: taskset -c 1 build/bench/vigil_optimizer_bench
 #include <algorithm>
 #include <chrono>
@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "core/plan_optimizer.h"
-#include "server/paper_scenarios.h"
+#include "paper/scenarios.h"
 
 using namespace vigil;
 using Clock = std::chrono::steady_clock;
@@ -31,7 +31,7 @@ double median(std::vector<double> v) {
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // One run with its progress recorded: (seconds since the call, best objective so far) after every
-// iteration. The objective in the callback is the one optimised (0.25 h RK4 step).
+// iteration. The objective in the callback is the one optimized (0.25 h RK4 step).
 struct Recorded {
   PlanOutcome outcome;
   double wall = 0.0;
@@ -68,11 +68,11 @@ Recorded run(const PlanProblem& p, PlanMethod method, int max_total_iterations) 
 }
 
 // (a) Two readings of "time to reach the paper-GD's final objective":
-//   returned plan: the smallest total-iteration budget whose *returned* default plan (finalised and
+//   returned plan: the smallest total-iteration budget whose *returned* default plan (finalized and
 //     evaluated at the 1-minute step, exactly as `vigil optimize` returns it) is at least as good as
 //     the GD's returned plan; its wall time against the GD's whole run;
-//   progress: the time until the default's best objective *as optimised* (0.25 h step, reported
-//     through the progress callback) first reached the GD's final best as optimised, against the
+//   progress: the time until the default's best objective *as optimized* (0.25 h step, reported
+//     through the progress callback) first reached the GD's final best as optimized, against the
 //     time the GD itself first reached it. The two objectives differ where the final pass moves
 //     the plan (without naps it drops episodes that came out as naps), so this reading can say
 //     "never" although the returned plan is better.
@@ -80,7 +80,7 @@ void time_to_target() {
   std::printf("(a) time to reach the paper-GD's final objective, default vs gradient_descent (three nights;\n"
               "    medians of 7 runs after a warm-up)\n");
   std::printf("%-8s | %-45s | %-40s | %s\n", "", "returned plan (1-min step, as vigil optimize)",
-              "progress callback (0.25 h step, as optimised)", "");
+              "progress callback (0.25 h step, as optimized)", "");
   std::printf("%-8s | %9s %8s %8s %8s %8s | %9s %8s %9s %9s | %s\n", "scenario", "J_gd", "GD ms", "budget",
               "def. ms", "ratio", "J_gd", "GD ms", "def. ms", "ratio", "full default run: ms, J");
   const std::vector<int> budgets = {1, 2, 3, 5, 8, 12, 18, 27, 40, 60, 90, 135, 200, 300, 450, 700, 1000, 1500, 2000};
@@ -117,7 +117,7 @@ void time_to_target() {
                 1e3 * median(t_def_total), def.outcome.metrics.objective);
   }
   std::printf("    J: shift objective [alertness h] (mean A on shift = J / 24); budget: max_total_iterations;\n"
-              "    nan: the default's best as optimised never reached the GD's (see the comment above).\n");
+              "    nan: the default's best as optimized never reached the GD's (see the comment above).\n");
 }
 
 void one_plan() {
@@ -177,7 +177,7 @@ void horizon_scaling() {
 }  // namespace
 
 int main() {
-  std::printf("vigil_optimizer_bench: optimiser cost (wall time; entrainment memoised in-process)\n\n");
+  std::printf("vigil_optimizer_bench: optimizer cost (wall time; entrainment memoized in-process)\n\n");
   time_to_target();
   one_plan();
   horizon_scaling();

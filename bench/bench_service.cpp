@@ -24,10 +24,10 @@
 // (e.g. GLIBC_TUNABLES, to try malloc settings on the server side alone).
 //
 // The plans vary: plan i shifts the three shifts (i mod --variants) x 5 minutes earlier, so that no
-// two consecutive plans are the same request. The entrained start state is memoised per process
-// (core/entrainment.h: keyed on habitual light, clock hour at the start, tau, step), and every
+// two consecutive plans are the same request. The entrained start state is memoized per process
+// (core/internal/entrainment.h: keyed on habitual light, clock hour at the start, tau, step), and every
 // variant has the same key: both sides plan a few warm-up plans first, so both run with a warm memo
-// and the timed plans are the optimiser's cost, not the entrainment's. Nothing else is cached
+// and the timed plans are the optimizer's cost, not the entrainment's. Nothing else is cached
 // (no Idempotency-Key is sent).
 //
 // Full run (about 5 minutes on 2 cores):  build/bench/vigil_service_bench
@@ -154,7 +154,7 @@ std::vector<int> parse_cpu_list(const std::string& text) {
 // ---------------------------------------------------------------------------------------------
 // The requests
 
-// The paper's three nights 23:00-07:00 with naps (server/paper_scenarios.h three_nights(true), as
+// The paper's three nights 23:00-07:00 with naps (paper/scenarios.h three_nights(true), as
 // JSON: examples/optimize-three-nights.json), with every shift `minutes_earlier` minutes earlier.
 std::string plan_body(int minutes_earlier) {
   const double night0 = vigil::api::parse_iso_time("2026-03-02T23:00:00+01:00").unix_seconds;

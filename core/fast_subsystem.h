@@ -4,7 +4,7 @@
 // not copied from the paper's rounded tables (SCIENCE-NOTES: the printed c-coefficients are
 // unusable and the printed sleep-branch fit is ~1 mV off).
 //
-// Eliminating V_v gives the equilibrium curve parametrised by V_m:
+// Eliminating V_v gives the equilibrium curve parametrized by V_m:
 //     D_v = Phi(V_m) = theta + sigma ln(q / (Q_max - q)) + nu_vm Q(V_m),  q = (A_m - V_m) / nu_mv,
 // for V_m in (A_m - nu_mv Q_max, A_m). Phi is monotone on each of the three pieces separated by its
 // two critical points, the fold points of the bifurcation diagram, so every branch is inverted by a
@@ -18,7 +18,7 @@
 //   - smoothed forced-wake branch V_2 = F * g: the wake branch up to the cut at D_v = 2.46, the
 //     wake-ghost level (1.04 mV) above it, convolved with the filter g of width 0.2. The convolution
 //     is evaluated by Gauss-Legendre quadrature after substituting u = Phi(v), which removes the
-//     square-root behaviour of the wake branch near its fold.
+//     square-root behavior of the wake branch near its fold.
 // accuracy() measures the tables against the direct evaluations at the midpoints between nodes.
 #pragma once
 

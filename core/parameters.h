@@ -61,7 +61,7 @@ struct PhillipsRobinson {
   double wake_ghost_Vm = 1.04; // V_m held during forced wake when H >= H+ [mV] (paper, fig. 3)
 };
 
-// Levels of the sleep drive D_v used by the hybrid model and the optimiser. H = H^level is the same
+// Levels of the sleep drive D_v used by the hybrid model and the optimizer. H = H^level is the same
 // as D_v = level (section "Proposed Model"; comfort levels from eq. "tunable constr" read as in
 // SCIENCE-NOTES).
 struct SleepDriveLevels {

@@ -1,4 +1,4 @@
-// The optimisation problem of the paper's section "Optimal Light and Sleep Schedule", in the core's
+// The optimization problem of the paper's section "Optimal Light and Sleep Schedule", in the core's
 // own terms (hours since the start of the plan window, no calendar, no JSON): one worker, the
 // hybrid PR model, a light schedule piecewise constant on cells and a tunable sleep schedule.
 //
@@ -56,7 +56,7 @@ struct PlannedEpisode {
   SwitchCause wake_cause = SwitchCause::kScheduled;
   double onset_drive = 0.0;  // D_v at onset [mV]; comfort window [2.46, 3.43]
   double wake_drive = 0.0;   // D_v at wake [mV]; comfort window [1.45, 2.11]
-  int source = -1;           // the intended episode it realises (tunable_schedule.h); -1: none
+  int source = -1;           // the intended episode it realizes (tunable_schedule.h); -1: none
 };
 
 struct PlanProblem {
@@ -82,7 +82,7 @@ std::vector<LightCell> build_light_cells(double duration_hours, double step_hour
                                          const std::vector<ClockChange>& clock_changes = {});
 
 // A light and sleep schedule for a PlanProblem: one lux value per light cell and the sleep
-// episodes in time order. Episodes produced by the optimiser or a baseline are the *effective*
+// episodes in time order. Episodes produced by the optimizer or a baseline are the *effective*
 // episodes: their switch causes and drives say why each switch lies where it does.
 struct PlanSchedule {
   std::vector<double> lux;               // one per PlanProblem::light cell
@@ -108,5 +108,9 @@ struct PlanMetrics {
   // NaN when the objective window is shorter than one day.
   double phase_shift_hours = 0.0;
 };
+
+// The habitual light of each light cell [lux] (the baselines' light and the optimizer's first
+// light guess), following the window's wall-clock changes.
+std::vector<double> habitual_lux(const PlanProblem& problem);
 
 }  // namespace vigil

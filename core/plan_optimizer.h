@@ -1,7 +1,7 @@
-// The optimiser of light and sleep schedules (paper, section "Optimal Light and Sleep Schedule"):
-// maximise the PlanProblem's objective over the light cells and the switching times of the
+// The optimizer of light and sleep schedules (paper, section "Optimal Light and Sleep Schedule"):
+// maximize the PlanProblem's objective over the light cells and the switching times of the
 // tunable sleep schedule, with adjoint gradients of the discretised hybrid PR model
-// (core/tunable_schedule.h). No exceptions: the outcome is in PlanOutcome::termination.
+// (core/internal/tunable_schedule.h). No exceptions: the outcome is in PlanOutcome::termination.
 #pragma once
 
 #include <atomic>
@@ -27,15 +27,15 @@ enum class PlanMethod {
 
 struct PlanProgress {
   int iteration = 0;       // iterations completed so far (all starts together)
-  double objective = 0.0;  // best objective found so far [alertness h], as optimised (coarse step)
+  double objective = 0.0;  // best objective found so far [alertness h], as optimized (coarse step)
 };
 
 struct PlanOptimizerOptions {
   PlanMethod method = PlanMethod::kDefault;
-  // RK4 step used while optimising [h]. The returned plan is re-evaluated, and its comfort
+  // RK4 step used while optimizing [h]. The returned plan is re-evaluated, and its comfort
   // constraints enforced, at `final_step_hours`, the step `vigil simulate` uses; the optimum moves
   // by about 1e-5 relative between the two.
-  double optimisation_step_hours = 0.25;
+  double optimization_step_hours = 0.25;
   double final_step_hours = 1.0 / 60.0;
   // Spacing of the trace samples the plan will be rendered with [h]: the final pass uses the same
   // knots as `vigil simulate` with that sampling, so that re-simulating the plan reproduces it.

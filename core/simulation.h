@@ -27,7 +27,7 @@ struct SimulationOptions {
   double summary_from_hours = 0.0;
 };
 
-// How the start state was entrained to the habitual light (see core/entrainment.h).
+// How the start state was entrained to the habitual light (see core/internal/entrainment.h).
 struct EntrainmentReport {
   int days = 0;             // days simulated until the daily state repeated
   double residual = 0.0;    // max-norm change of the continuous state over the last day

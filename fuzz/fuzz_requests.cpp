@@ -8,7 +8,7 @@
 // validates or is refused with a ProblemError (the harness passes only valid CSV query options, so
 // InvalidQueryParameter is a failure too); anything else (another exception, a crash, a sanitizer
 // report, an accepted request that breaks the core's invariants) aborts, which libFuzzer reports as
-// a crash. The optimiser itself is not run: it is expensive, and its input is what these checks
+// a crash. The optimizer itself is not run: it is expensive, and its input is what these checks
 // guarantee.
 #include <cmath>
 #include <cstddef>
@@ -43,14 +43,14 @@ void check(bool ok, const char* what) {
 }
 
 // A refusal must render as a problem document: a 4xx status, at least one error, and valid UTF-8
-// (the CLI serialises it strictly; json::dump() throws on invalid UTF-8), whatever bytes it quotes.
+// (the CLI serializes it strictly; json::dump() throws on invalid UTF-8), whatever bytes it quotes.
 void check_problem(const api::ProblemError& e) {
   check(e.status() >= 400 && e.status() < 500, "a refusal has a 4xx status");
   check(!e.errors().empty(), "a refusal names at least one error");
   try {
     (void)e.to_json().dump();
   } catch (const json::exception&) {
-    fail("a problem document does not serialise (invalid UTF-8)");
+    fail("a problem document does not serialize (invalid UTF-8)");
   }
 }
 

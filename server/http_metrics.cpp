@@ -103,7 +103,7 @@ std::string HttpMetrics::render(const PlanServiceMetrics& plans) const {
          "# TYPE vigil_plan_queue_depth gauge\n"
          "vigil_plan_queue_depth "
       << plans.queue_depth << "\n"
-      << "# HELP vigil_plans_running Plans being optimised.\n"
+      << "# HELP vigil_plans_running Plans being optimized.\n"
          "# TYPE vigil_plans_running gauge\n"
          "vigil_plans_running "
       << plans.running << "\n"
@@ -113,10 +113,10 @@ std::string HttpMetrics::render(const PlanServiceMetrics& plans) const {
       << plans.succeeded << "\n"
       << "vigil_plans_finished_total{outcome=\"failed\"} " << plans.failed << "\n"
       << "vigil_plans_finished_total{outcome=\"cancelled\"} " << plans.cancelled << "\n"
-      << "# HELP vigil_optimiser_seconds_total CPU seconds spent in plan optimisation.\n"
-         "# TYPE vigil_optimiser_seconds_total counter\n"
-         "vigil_optimiser_seconds_total "
-      << number(plans.optimiser_seconds) << "\n";
+      << "# HELP vigil_optimizer_seconds_total CPU seconds spent in plan optimization.\n"
+         "# TYPE vigil_optimizer_seconds_total counter\n"
+         "vigil_optimizer_seconds_total "
+      << number(plans.optimizer_seconds) << "\n";
   return out.str();
 }
 

@@ -26,7 +26,7 @@ class HttpMetrics {
 
   // vigil_http_requests_total{route,method,code}, vigil_http_request_duration_seconds{route}
   // (histogram), vigil_http_connections, and the plan service's vigil_plan_queue_depth,
-  // vigil_plans_running, vigil_plans_finished_total{outcome}, vigil_optimiser_seconds_total.
+  // vigil_plans_running, vigil_plans_finished_total{outcome}, vigil_optimizer_seconds_total.
   std::string render(const PlanServiceMetrics& plans) const;
 
   static const std::vector<double>& buckets();  // upper bounds [s] of the latency histogram

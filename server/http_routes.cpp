@@ -653,7 +653,7 @@ Routed Router::route(HttpRequest request) const {
         out.action = not_found_plan(m.id);
         return out;
       }
-      // Cancelling a running plan waits for its optimiser to stop: not on an I/O thread.
+      // Cancelling a running plan waits for its optimizer to stop: not on an I/O thread.
       PlanService* plans = &plans_;
       out.action = DeferredWork{[plans, id = m.id] {
         return guarded([&] {

@@ -33,7 +33,7 @@ using tcp = net::ip::tcp;
 using Clock = std::chrono::steady_clock;
 
 constexpr const char* kServerName = "vigil/" VIGIL_VERSION;
-// At most this many progress events a second per stream: the optimiser reports every iteration.
+// At most this many progress events a second per stream: the optimizer reports every iteration.
 constexpr std::chrono::milliseconds kMinEventInterval{100};
 
 bool is_parse_error(const beast::error_code& ec) {

@@ -187,8 +187,8 @@ struct Job {
   PlanRecord record;  // authoritative; written through to the store at every version
   std::shared_ptr<const api::PreparedPlan> prepared;
   std::vector<std::optional<json>> results;  // per worker
-  std::unique_ptr<ProgressSlot[]> slots;     // per worker, written by the optimiser threads
-  std::atomic<bool> cancel{false};           // polled by the optimisers
+  std::unique_ptr<ProgressSlot[]> slots;     // per worker, written by the optimizer threads
+  std::atomic<bool> cancel{false};           // polled by the optimizers
   std::atomic<std::int64_t> last_publish_ns{0};
   int next_worker = 0;      // workers not yet handed to a thread: [next_worker, workers_total)
   int running_tasks = 0;
@@ -216,7 +216,7 @@ struct PlanService::Impl {
     std::size_t queued = 0, running = 0;        // plans by status
     int busy_threads = 0;
     std::uint64_t succeeded = 0, failed = 0, cancelled = 0;
-    double optimiser_seconds = 0.0;
+    double optimizer_seconds = 0.0;
     double task_seconds = 0.0;  // moving average of one worker's wall time, 0 before the first
     bool accepting = false, stopped = false, threads_exit = false;
     std::vector<std::thread> threads;
@@ -424,7 +424,7 @@ void PlanService::Impl::worker_loop(std::shared_ptr<State> s) {
     lock.lock();
     --s->busy_threads;
     --job->running_tasks;
-    s->optimiser_seconds += cpu;
+    s->optimizer_seconds += cpu;
     if (out) s->task_seconds = s->task_seconds > 0.0 ? 0.8 * s->task_seconds + 0.2 * wall : wall;
     const bool stopping = job->cancel.load();
     if (out && !stopping) {
@@ -615,7 +615,7 @@ PlanServiceMetrics PlanService::metrics() const {
   m.succeeded = s->succeeded;
   m.failed = s->failed;
   m.cancelled = s->cancelled;
-  m.optimiser_seconds = s->optimiser_seconds;
+  m.optimizer_seconds = s->optimizer_seconds;
   return m;
 }
 
@@ -650,7 +650,7 @@ void PlanService::stop(std::chrono::milliseconds grace) {
     if (idle)
       t.join();
     else
-      t.detach();  // still in an optimisation past the grace period; it holds the state it needs
+      t.detach();  // still in an optimization past the grace period; it holds the state it needs
   }
 }
 

@@ -62,10 +62,10 @@ struct PlanServiceOptions {
   std::size_t queue_limit = 64;
   // Finished plans kept in memory (oldest evicted first; issue 5 makes this durable).
   std::size_t retained_plans = 10000;
-  // Progress (optimiser iterations) bumps a record's version at most once per interval; status
+  // Progress (optimizer iterations) bumps a record's version at most once per interval; status
   // changes and finished workers always do.
   std::chrono::milliseconds progress_interval{100};
-  // How long cancel() waits for a running plan's optimisers to return so that the record it hands
+  // How long cancel() waits for a running plan's optimizers to return so that the record it hands
   // back already says "cancelled" (they poll between iterations: normally a few milliseconds).
   std::chrono::milliseconds cancel_wait{200};
   // Where records, requests and results live. Null: an in-memory store keeping retained_plans
@@ -103,7 +103,7 @@ struct PlanServiceMetrics {
   std::size_t queue_depth = 0;
   std::size_t running = 0;
   std::uint64_t succeeded = 0, failed = 0, cancelled = 0;
-  double optimiser_seconds = 0.0;  // total CPU time spent in optimisation
+  double optimizer_seconds = 0.0;  // total CPU time spent in optimization
 };
 
 class PlanService {
@@ -130,9 +130,9 @@ class PlanService {
   std::optional<PlanRecord> get(const std::string& id) const;
   // The plan JSON (api::run_optimization's document) of a succeeded plan; nullopt otherwise.
   std::optional<nlohmann::json> result(const std::string& id) const;
-  // A queued plan is cancelled at once; a running one stops between optimiser iterations (well
+  // A queued plan is cancelled at once; a running one stops between optimizer iterations (well
   // within 200 ms) and is recorded as cancelled; `record` receives the updated record. For a
-  // running plan cancel() blocks until its optimisers have returned, at most cancel_wait (normally
+  // running plan cancel() blocks until its optimizers have returned, at most cancel_wait (normally
   // a few ms); should they take longer, `record` still says "running" and the "cancelled" record
   // follows (watch it). kAlreadyFinished fills `record` with the finished record.
   CancelResult cancel(const std::string& id, PlanRecord* record);
@@ -162,7 +162,7 @@ class PlanService {
   bool ready() const;  // threads are up and the service accepts plans
 
   // Stops accepting plans; cancels queued and running ones and joins the threads, waiting at most
-  // `grace` for running optimisations to reach their next iteration (a thread still busy after
+  // `grace` for running optimizations to reach their next iteration (a thread still busy after
   // that is detached, never blocking the caller longer). Idempotent. Watches keep working: the
   // final "cancelled" records are delivered.
   void stop(std::chrono::milliseconds grace = std::chrono::seconds(10));

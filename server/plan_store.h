@@ -3,7 +3,7 @@
 // through to its store and answers get/result/list from it, so a durable store (SQLite, issue 5)
 // or a networked one replaces InMemoryPlanStore without touching the service's callers.
 //
-// Thread-safety: every member function may be called from any thread. PlanService serialises its
+// Thread-safety: every member function may be called from any thread. PlanService serializes its
 // writes for one plan (insert, then updates, then finish) and calls them with its own lock held, so
 // they should be quick; reads come from the HTTP threads concurrently with writes.
 #pragma once

@@ -10,7 +10,7 @@ namespace vigil::server {
 
 namespace {
 
-// A prepared statement, finalised on scope exit.
+// A prepared statement, finalized on scope exit.
 class Stmt {
  public:
   Stmt(sqlite3* db, const char* sql) : db_(db) {

@@ -1,9 +1,14 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-file(GLOB VIGIL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-add_executable(vigil_tests main.cpp ${VIGIL_TEST_SOURCES})
-target_link_libraries(vigil_tests PRIVATE vigil_server Catch2::Catch2)
+# Unit tests sit in one folder per layer (core/, api/, server/, cli/); tests/support holds what they
+# share (plan checks, the XML checker, Catch2's main). integration/ holds the Python suites that
+# start the real `vigil serve`.
+file(GLOB VIGIL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*_test.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/api/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/server/*_test.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/cli/*_test.cpp)
+add_executable(vigil_tests support/catch_main.cpp ${VIGIL_TEST_SOURCES})
+target_link_libraries(vigil_tests PRIVATE vigil_server vigil_paper Catch2::Catch2)
 # Tests that run the real binary find it here.
 target_compile_definitions(vigil_tests PRIVATE VIGIL_BINARY="$<TARGET_FILE:vigil>"
                                                VIGIL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -17,17 +22,17 @@ if(NOT VIGIL_PYTHON3)
   find_program(VIGIL_PYTHON3 NAMES python3 REQUIRED)
 endif()
 add_test(NAME http_integration
-         COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/http_integration_test.py --binary $<TARGET_FILE:vigil>)
+         COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/http_integration_test.py --binary $<TARGET_FILE:vigil>)
 set_tests_properties(http_integration PROPERTIES TIMEOUT 300)
 # The durable plan store under faults: kill -9 and restart, an unwritable or corrupt data dir.
 add_test(NAME http_faults
-         COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/http_faults_test.py --binary $<TARGET_FILE:vigil>)
+         COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/http_faults_test.py --binary $<TARGET_FILE:vigil>)
 set_tests_properties(http_faults PROPERTIES TIMEOUT 300)
 # The web page at / in headless Chromium (Debian's chromium, driven over the DevTools pipe by the
 # standard library): the sample roster end to end, errors, CSV upload, cancel, the API-key prompt.
 # Skipped, exit 77, only when Chromium is missing or cannot start (VIGIL_REQUIRE_WEB_UI_TEST=1 fails).
 add_test(NAME web_ui
-         COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/web_ui_test.py --binary $<TARGET_FILE:vigil>)
+         COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/web_ui_test.py --binary $<TARGET_FILE:vigil>)
 set_tests_properties(web_ui PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
 # openapi.yaml passes a real linter (skipped, exit 77, without npx).
 add_test(NAME openapi_lint COMMAND ${CMAKE_SOURCE_DIR}/scripts/lint-openapi)
@@ -40,7 +45,7 @@ set_tests_properties(container PROPERTIES LABELS container SKIP_RETURN_CODE 77 T
 # Reliability (issue 7): hostile input against the real server (label hostile), and the short load
 # test (label load; RUN_SERIAL: it saturates the CPUs, and its RSS bound must not see other tests).
 add_test(NAME http_hostile
-         COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/http_hostile_test.py --binary $<TARGET_FILE:vigil>)
+         COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/http_hostile_test.py --binary $<TARGET_FILE:vigil>)
 set_tests_properties(http_hostile PROPERTIES LABELS hostile TIMEOUT 300)
 # Its RSS bound is left out under the sanitizers, whose allocators keep freed memory on purpose.
 set(VIGIL_LOAD_RSS_BOUND --max-rss-factor 1.5 --max-rss-growth-mib 16)
@@ -51,3 +56,6 @@ add_test(NAME load_test
          COMMAND ${VIGIL_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/load-test --binary $<TARGET_FILE:vigil> --duration 10
                  ${VIGIL_LOAD_RSS_BOUND})
 set_tests_properties(load_test PROPERTIES LABELS load TIMEOUT 600 RUN_SERIAL TRUE)
+# Which layer may include which (scripts/check-layering): core/internal stays internal, bench/ sees
+# no server headers, the inner layers no outer ones.
+add_test(NAME layering COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-layering)

@@ -1,0 +1,133 @@
+// The hybrid PR model under the paper's tunable sleep schedule (eq. "tunable"), discretised by RK4
+// on a fixed knot grid, with its exact discrete adjoint: the gradient of the objective with
+// respect to every light value and every requested switching time.
+//
+// The schedule names, per free gap between shifts, the sleep episodes the worker intends:
+// (requested onset, requested wake). The forward run enforces the comfort windows causally, the
+// way the paper's projection onto Omega_t does, so that every run is feasible:
+//   - an onset happens at the requested time if D_v is then in [2.46, 3.43]; if D_v is still below
+//     2.46 it waits until D_v reaches 2.46; if D_v reaches 3.43 before the requested time it
+//     happens then (the comfort limit H+_max: no excessive sleep deprivation). At the end of a
+//     shift an onset requested no later than that end happens at once (exempt, issue 3 item 8).
+//   - a wake happens at the requested time if D_v is then in [1.45, 2.11]; if D_v is still above
+//     2.11 it waits until D_v falls to 2.11; if D_v falls to 1.45 first it happens then (H-). The
+//     start of a shift and the end of the window wake the worker regardless.
+//   - awake in free time with no intended episode left, the worker falls asleep when D_v reaches
+//     3.43 and wakes at 1.45 (or at the next shift), unless TunableInput::forced_sleep is off.
+//   - a sleep never starts with D_v at or below 1.45 (no wake could then lie in its window).
+// Event times (D_v reaching a level inside a step) are located as roots of the RK4 partial-step
+// map, so they are smooth functions of the inputs and the adjoint treats them exactly (implicit
+// function theorem). The objective is piecewise smooth: where a requested time is overridden by a
+// comfort limit its gradient is zero.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "core/internal/hybrid_pr.h"
+#include "core/plan.h"
+
+namespace vigil {
+
+// A free interval between shifts (or the window's ends) that sleep episodes may occupy.
+struct FreeGap {
+  double start = 0.0;
+  double end = 0.0;
+  bool after_shift = false;   // starts at the end of a shift
+  bool before_shift = false;  // ends at the start of a shift
+};
+
+std::vector<FreeGap> free_gaps(const PlanProblem& problem);
+
+// One intended episode: the optimizer's variables are `onset` and `wake` [h], both in its gap.
+struct IntendedEpisode {
+  int gap = 0;
+  double onset = 0.0;
+  double wake = 0.0;
+  EpisodeKind kind = EpisodeKind::kMain;
+};
+
+// The inputs of one run: the photic drive v = lux^p per light cell (alpha(I) = alpha0 v / I0^p is
+// linear in v, whereas d alpha / d lux is unbounded at 0 lux) and the intended episodes, sorted by
+// gap and onset.
+struct TunableInput {
+  std::vector<double> drive;
+  std::vector<IntendedEpisode> episodes;
+  // Awake in free time with no intended episode left, fall asleep when D_v reaches 3.43 (if at
+  // least kMinForcedSleepHours of the gap remain). Off: stay awake until the next intended sleep.
+  bool forced_sleep = true;
+};
+
+inline constexpr double kMinForcedSleepHours = 1.0;
+// The longest sleep that counts as a nap (see label_naps in core/internal/plan_context.h).
+inline constexpr double kMaxNapHours = 4.0;
+
+struct TunableGradient {
+  std::vector<double> drive;  // dJ/dv per light cell
+  std::vector<double> onset;  // dJ/d(requested onset) per intended episode [alertness h / h]
+  std::vector<double> wake;   // dJ/d(requested wake)
+};
+
+class TunableScheduleRun {
+ public:
+  // `knots`: ascending, from 0 to problem.duration_hours, containing every light cell bound, shift
+  // bound and objective_start (build_time_grid of the plan's scenario gives them).
+  TunableScheduleRun(const PlanProblem& problem, const HybridPrModel& model,
+                     const HybridPrModel::State& start, int start_beta, std::vector<double> knots);
+
+  // Runs the model; returns the objective J [alertness h] and, if asked, the effective episodes.
+  // With `record` the run keeps what gradient() needs. With `round_to_seconds` every event time is
+  // moved to a whole second on the side where its comfort window holds (the final pass: the plan
+  // is written with one-second resolution).
+  double forward(const TunableInput& input, std::vector<PlannedEpisode>* effective, bool record,
+                 bool round_to_seconds = false);
+
+  // The exact gradient of the last recorded forward run.
+  TunableGradient gradient(const TunableInput& input) const;
+
+  const std::vector<FreeGap>& gaps() const { return gaps_; }
+  static double drive_from_lux(double lux, const HybridPrModel& m);
+  static double lux_from_drive(double v, const HybridPrModel& m);
+
+ private:
+  // Time nodes of the tape: a knot (fixed), a requested time (variable) or a located event.
+  struct Node {
+    enum Kind : char { kFixed, kOnset, kWake, kEvent } kind = kFixed;
+    int index = 0;  // episode index for kOnset/kWake, event index for kEvent
+  };
+  // One RK4 (sub)step as the adjoint needs it.
+  struct Step {
+    HybridPrModel::State X0;
+    std::array<HybridPrModel::State, 4> Y, k;  // RK4 stage states and rates
+    std::array<double, 4> a;                   // stage alertness
+    double h;
+    double alpha;
+    double weight;  // 1 where the objective counts, else 0
+    int cell;
+    int beta;
+    Node start, end;
+  };
+  // A switch at a located root of g(X) = sign (D_v(X) - level); the step before it is `pre_step`.
+  struct Event {
+    int pre_step;
+    double sign;
+  };
+  class Walker;
+  friend class Walker;
+
+  const PlanProblem& problem_;
+  const HybridPrModel& model_;
+  HybridPrModel::State start_;
+  int start_beta_;
+  std::vector<double> knots_;
+  std::vector<int> knot_cell_;    // light cell of the step starting at knot k
+  std::vector<char> knot_shift_;  // step k lies in a shift
+  std::vector<int> knot_gap_;     // free gap of step k (-1 in a shift)
+  std::vector<FreeGap> gaps_;
+  double alpha_per_drive_;        // alpha0 / I0^p
+
+  std::vector<Step> steps_;
+  std::vector<Event> events_;
+};
+
+}  // namespace vigil

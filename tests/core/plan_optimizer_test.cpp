@@ -1,0 +1,104 @@
+// The optimizer on random rosters: every returned plan satisfies its constraints exactly (issue 3,
+// item 8), scores at least its spontaneous baseline, and can be observed and cancelled.
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <cmath>
+#include <random>
+
+#include "core/plan_optimizer.h"
+#include "tests/support/plan_checks.h"
+
+using namespace vigil;
+using vigil::test::check_constraints;
+
+namespace {
+
+PlanProblem random_roster(std::mt19937& rng) {
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  PlanProblem p;
+  p.clock_hour_at_start = std::floor(24 * U(rng));
+  const int n = 2 + static_cast<int>(3 * U(rng));
+  double t = 6.0 + 10.0 * U(rng);
+  for (int i = 0; i < n; ++i) {
+    const double len = 4.0 + 8.0 * U(rng);
+    p.shifts.push_back({t, t + len});
+    t += len + 10.0 + 14.0 * U(rng);
+  }
+  p.duration_hours = std::ceil(t);
+  p.tau_hours = 23.9 + 0.6 * U(rng);
+  p.objective = U(rng) < 0.5 ? PlanObjective::kShiftAlertness : PlanObjective::kCumulativeAlertness;
+  p.naps = U(rng) < 0.5;
+  std::vector<LightLimit> limits;
+  // Workplace lighting fixed at 300 lux during the first shift, and a dark window somewhere.
+  limits.push_back({p.shifts[0].start, p.shifts[0].end, 300.0, 300.0});
+  const double d = p.duration_hours * U(rng);
+  limits.push_back({d, d + 3.0, 0.0, 10.0});
+  p.light = build_light_cells(p.duration_hours, 0.25, 150.0, limits, p.habitual_light,
+                              p.clock_hour_at_start);
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("optimizer: random rosters give feasible plans at least as good as spontaneous sleep",
+          "[optimizer]") {
+  std::mt19937 rng(20261213);
+  for (int roster = 0; roster < 6; ++roster) {
+    const PlanProblem p = random_roster(rng);
+    INFO("roster " << roster << ": " << p.shifts.size() << " shifts over " << p.duration_hours
+                   << " h, clock " << p.clock_hour_at_start << ", naps " << p.naps);
+    PlanOptimizerOptions o;
+    o.max_total_iterations = 600;
+    const PlanOutcome out = optimize_plan(p, o);
+    REQUIRE(std::isfinite(out.metrics.objective));
+    check_constraints(p, out.schedule);
+    const PlanMetrics spont = evaluate_schedule(p, spontaneous_schedule(p));
+    CHECK(out.metrics.objective >= spont.objective - 1e-6);
+    // The baselines obey the roster too (their comfort windows are not the optimizer's).
+    for (const PlanSchedule& b : {spontaneous_schedule(p), periodic_guess_schedule(p)})
+      for (const PlannedEpisode& e : b.episodes)
+        for (const Interval& sh : p.shifts) CHECK((e.wake <= sh.start || e.onset >= sh.end));
+  }
+}
+
+TEST_CASE("optimizer: progress is reported and a run can be cancelled between iterations",
+          "[optimizer]") {
+  std::mt19937 rng(5);
+  const PlanProblem p = random_roster(rng);
+  std::atomic<bool> cancel{false};
+  std::vector<PlanProgress> seen;
+  PlanOptimizerOptions o;
+  o.cancel = &cancel;
+  o.progress = [&](const PlanProgress& pr) {
+    seen.push_back(pr);
+    if (pr.iteration == 12) cancel = true;
+  };
+  const PlanOutcome out = optimize_plan(p, o);
+  CHECK(out.termination == PlanTermination::kCancelled);
+  REQUIRE(seen.size() >= 12);
+  CHECK(seen.size() <= 13);
+  for (size_t i = 1; i < seen.size(); ++i) {
+    CHECK(seen[i].iteration == seen[i - 1].iteration + 1);
+    CHECK(seen[i].objective >= seen[i - 1].objective);
+  }
+  check_constraints(p, out.schedule);  // the best plan so far is still a valid plan
+}
+
+TEST_CASE("optimizer: the default method reaches at least the paper's gradient descent",
+          "[optimizer]") {
+  PlanProblem p;
+  p.duration_hours = 71.0;
+  p.clock_hour_at_start = 8.0;
+  for (int d = 0; d < 3; ++d) p.shifts.push_back({15.0 + 24.0 * d, 23.0 + 24.0 * d});
+  p.light = build_light_cells(71.0, 0.25, 150.0, {}, p.habitual_light, 8.0);
+  PlanOptimizerOptions gd;
+  gd.method = PlanMethod::kGradientDescent;
+  const PlanOutcome a = optimize_plan(p, gd);
+  const PlanOutcome b = optimize_plan(p, {});
+  CHECK(b.metrics.objective >= a.metrics.objective - 1e-6);
+  check_constraints(p, a.schedule);
+  check_constraints(p, b.schedule);
+  // Re-simulating the plan reproduces the objective it reports.
+  CHECK(evaluate_schedule(p, b.schedule).objective == Approx(b.metrics.objective).epsilon(1e-9));
+}

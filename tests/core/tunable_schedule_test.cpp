@@ -1,0 +1,103 @@
+// The adjoint gradient of the tunable-schedule run against central finite differences, on random
+// light and sleep schedules of a three-night roster (issue 3, item 3).
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "core/internal/entrainment.h"
+#include "core/plan_optimizer.h"
+#include "core/internal/time_grid.h"
+#include "core/internal/tunable_schedule.h"
+
+using namespace vigil;
+
+namespace {
+
+// Three nights 23:00-07:00, horizon 08:00 day 1 -> 07:00 day 4 (the paper's scenario).
+PlanProblem three_nights(PlanObjective objective) {
+  PlanProblem p;
+  p.duration_hours = 71.0;
+  p.clock_hour_at_start = 8.0;
+  for (int d = 0; d < 3; ++d) p.shifts.push_back({15.0 + 24.0 * d, 23.0 + 24.0 * d});
+  p.light = build_light_cells(p.duration_hours, 0.25, 150.0, {}, p.habitual_light, p.clock_hour_at_start);
+  p.objective = objective;
+  return p;
+}
+
+struct Fixture {
+  PlanProblem problem;
+  HybridPrModel model{24.2};
+  SwitchedRun<HybridPrModel> start;
+  std::vector<double> knots;
+  explicit Fixture(PlanObjective objective, double step) : problem(three_nights(objective)) {
+    SimulationOptions o;
+    start = entrain_memoized(model, 24.2, problem.habitual_light, problem.clock_hour_at_start, o).start;
+    PlanSchedule empty;
+    empty.lux.assign(problem.light.size(), 0.0);
+    Scenario sc = schedule_scenario(problem, empty);
+    sc.sleep.reset();
+    knots = build_time_grid(sc, step, problem.duration_hours + 1).knots;
+  }
+};
+
+double rel_err(double a, double b) { return std::fabs(a - b) / std::max({std::fabs(a), std::fabs(b), 1e-3}); }
+
+}  // namespace
+
+TEST_CASE("tunable schedule: adjoint gradient matches central differences", "[optimizer][gradient]") {
+  for (PlanObjective objective : {PlanObjective::kShiftAlertness, PlanObjective::kCumulativeAlertness}) {
+    for (double step : {0.25, 1.0 / 60.0}) {
+      Fixture f(objective, step);
+      TunableScheduleRun run(f.problem, f.model, f.start.state, f.start.beta, f.knots);
+      std::mt19937 rng(objective == PlanObjective::kShiftAlertness ? 7 : 11);
+      std::uniform_real_distribution<double> U(0.0, 1.0);
+      for (int trial = 0; trial < 3; ++trial) {
+        TunableInput in;
+        for (size_t i = 0; i < f.problem.light.size(); ++i)
+          in.drive.push_back(std::sqrt(150.0) * (0.05 + 0.9 * U(rng)));
+        // Per gap: a main sleep after the shift and a nap before the next one.
+        const auto gaps = free_gaps(f.problem);
+        for (size_t g = 0; g < gaps.size(); ++g) {
+          const double a = gaps[g].start, b = gaps[g].end;
+          if (gaps[g].after_shift) {
+            in.episodes.push_back({int(g), a + 0.3 + U(rng), a + 4.0 + 3.0 * U(rng), EpisodeKind::kMain});
+            if (gaps[g].before_shift)
+              in.episodes.push_back({int(g), b - 3.0 + U(rng), b - 0.5 * U(rng) - 0.2, EpisodeKind::kNap});
+          } else {
+            in.episodes.push_back({int(g), a + 4.0 + 3.0 * U(rng), a + 6.5 + U(rng), EpisodeKind::kNap});
+          }
+        }
+        std::vector<PlannedEpisode> eff;
+        const double J = run.forward(in, &eff, true);
+        REQUIRE(std::isfinite(J));
+        const TunableGradient g = run.gradient(in);
+        const double eps_v = 1e-5, eps_t = 1e-6;
+        int checked = 0, nonzero_times = 0;
+        for (size_t i = 0; i < in.drive.size(); i += 7) {
+          TunableInput a = in, b = in;
+          a.drive[i] += eps_v;
+          b.drive[i] -= eps_v;
+          const double fd = (run.forward(a, nullptr, false) - run.forward(b, nullptr, false)) / (2 * eps_v);
+          INFO("cell " << i << " adjoint " << g.drive[i] << " fd " << fd);
+          CHECK(rel_err(g.drive[i], fd) < 1e-4);
+          ++checked;
+        }
+        for (size_t e = 0; e < in.episodes.size(); ++e) {
+          for (int which = 0; which < 2; ++which) {
+            TunableInput a = in, b = in;
+            (which ? a.episodes[e].wake : a.episodes[e].onset) += eps_t;
+            (which ? b.episodes[e].wake : b.episodes[e].onset) -= eps_t;
+            const double fd = (run.forward(a, nullptr, false) - run.forward(b, nullptr, false)) / (2 * eps_t);
+            const double ad = which ? g.wake[e] : g.onset[e];
+            INFO("episode " << e << (which ? " wake" : " onset") << " adjoint " << ad << " fd " << fd);
+            CHECK(rel_err(ad, fd) < 1e-4);
+            if (ad != 0.0) ++nonzero_times;
+          }
+        }
+        CHECK(checked > 10);
+        CHECK(nonzero_times >= 2);  // the test exercises requested times, not only clamped ones
+      }
+    }
+  }
+}

@@ -1,0 +1,1479 @@
+#!/usr/bin/env python3
+"""Integration tests of `vigil serve`: each test starts the real server on a free port (--port 0,
+the port read from its log), talks HTTP/1.1 to it over loopback with http.client (and raw sockets
+where http.client cannot say what is needed: Expect: 100-continue, slow clients, broken HTTP), and
+validates the responses against the schemas of openapi.yaml. Each server is stopped with SIGTERM
+and must exit 0.
+
+    python3 tests/http_integration_test.py --binary build/vigil [-v] [unittest args...]
+
+Needs PyYAML and jsonschema (Debian: python3-yaml, python3-jsonschema).
+"""
+
+import argparse
+import datetime as dt
+import http.client
+import json
+import os
+import re
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+import unittest
+
+import jsonschema
+import yaml
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+BINARY = None  # set from --binary
+OPENAPI_PATH = os.path.join(ROOT, "openapi.yaml")
+with open(OPENAPI_PATH, "rb") as f:
+    OPENAPI_BYTES = f.read()
+SPEC = yaml.safe_load(OPENAPI_BYTES)
+
+ISO_UTC = re.compile(r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d(\.\d+)?(Z|[+-]\d\d:\d\d)$")
+PLAN_ID = re.compile(r"^[0-9a-f]{32}$")
+
+
+def validator(schema_name):
+    """A validator for components/schemas/<schema_name>, resolving $refs inside openapi.yaml."""
+    schema = {"$ref": "#/components/schemas/" + schema_name, "components": SPEC["components"]}
+    return jsonschema.Draft202012Validator(schema)
+
+
+VALIDATORS = {}
+
+
+def check_schema(test, document, schema_name):
+    v = VALIDATORS.setdefault(schema_name, validator(schema_name))
+    errors = sorted(v.iter_errors(document), key=lambda e: list(e.path))
+    if errors:
+        e = errors[0]
+        test.fail("response does not match %s at %s: %s" % (schema_name, "/".join(map(str, e.path)), e.message))
+
+
+# ---- requests ---------------------------------------------------------------------------------
+
+TZ = dt.timezone(dt.timedelta(hours=1))
+
+
+def plan_request(days=2, workers=1, nights=1):
+    """A roster: `workers` workers, each with `nights` night shifts 23:00-07:00, over `days` days."""
+    start = dt.datetime(2026, 3, 2, 8, 0, tzinfo=TZ)
+    end = start + dt.timedelta(days=days)
+    ws = []
+    for w in range(workers):
+        shifts = []
+        for d in range(nights):
+            s = start.replace(hour=23) + dt.timedelta(days=d)
+            shifts.append({"start": s.isoformat(), "end": (s + dt.timedelta(hours=8)).isoformat()})
+        ws.append({"id": "w%d" % w, "shifts": shifts})
+    return {"horizon": {"start": start.isoformat(), "end": end.isoformat()}, "workers": ws}
+
+
+SMALL_PLAN = plan_request(days=2, workers=1, nights=1)  # ~0.2 s
+# Seconds of optimization on one CPU thread: long enough to be caught queued or running.
+BIG_PLAN = plan_request(days=28, workers=12, nights=27)
+SIMULATION = {
+    "start": "2026-03-02T12:00:00+01:00",
+    "end": "2026-03-04T12:00:00+01:00",
+    "shifts": [{"start": "2026-03-02T23:00:00+01:00", "end": "2026-03-03T07:00:00+01:00"}],
+}
+
+
+class Response:
+    def __init__(self, status, headers, body):
+        self.status = status
+        self.headers = headers  # http.client.HTTPMessage (case-insensitive)
+        self.body = body
+
+    def json(self):
+        return json.loads(self.body.decode("utf-8"))
+
+    def header(self, name):
+        return self.headers.get(name)
+
+
+class Server:
+    """`vigil serve --port 0 ARGS` with its log collected; stop() sends SIGTERM. Without --data-dir
+    in ARGS the server keeps its plans in memory (--memory), so that every test starts empty."""
+
+    def __init__(self, *args, env=None):
+        if "--data-dir" not in args and "--memory" not in args:
+            args = ("--memory", *args)
+        self.args = [BINARY, "serve", "--port", "0", *args]
+        self.proc = subprocess.Popen(self.args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.PIPE, text=True, errors="replace", env=env)
+        self.lines = []
+        self.lines_lock = threading.Lock()
+        self.port = None
+        ready = threading.Event()
+
+        def pump():
+            for line in self.proc.stderr:
+                with self.lines_lock:
+                    self.lines.append(line.rstrip("\n"))
+                m = re.search(r"listening on http://127\.0\.0\.1:(\d+)", line)
+                if m and self.port is None:
+                    self.port = int(m.group(1))
+                    ready.set()
+            ready.set()
+
+        self.reader = threading.Thread(target=pump, daemon=True)
+        self.reader.start()
+        if not ready.wait(15) or self.port is None:
+            self.proc.kill()
+            raise RuntimeError("vigil serve did not report its port; log:\n" + "\n".join(self.lines))
+
+    def log(self):
+        with self.lines_lock:
+            return list(self.lines)
+
+    def connection(self, timeout=30):
+        return http.client.HTTPConnection("127.0.0.1", self.port, timeout=timeout)
+
+    def request(self, method, path, body=None, headers=None, conn=None, timeout=30):
+        headers = dict(headers or {})
+        if isinstance(body, (dict, list)):
+            body = json.dumps(body).encode()
+            headers.setdefault("Content-Type", "application/json")
+        own = conn is None
+        conn = conn or self.connection(timeout)
+        try:
+            conn.request(method, path, body=body, headers=headers)
+            r = conn.getresponse()
+            return Response(r.status, r.headers, r.read())
+        finally:
+            if own:
+                conn.close()
+
+    def raw(self, data, timeout=5, read_until_close=True):
+        """Sends raw bytes; returns everything read until the server closes (or the timeout)."""
+        with socket.create_connection(("127.0.0.1", self.port), timeout=timeout) as s:
+            s.sendall(data)
+            out = b""
+            try:
+                while True:
+                    chunk = s.recv(65536)
+                    if not chunk:
+                        break
+                    out += chunk
+                    if not read_until_close and b"\r\n\r\n" in out:
+                        break
+            except socket.timeout:
+                pass
+            return out
+
+    def stop(self, timeout=10):
+        """SIGTERM; returns (exit code, seconds taken)."""
+        if self.proc.poll() is not None:
+            self.reader.join(5)
+            self.proc.stderr.close()
+            return self.proc.returncode, 0.0
+        t0 = time.monotonic()
+        self.proc.send_signal(signal.SIGTERM)
+        try:
+            code = self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+            code = None
+        self.reader.join(5)
+        self.proc.stderr.close()
+        return code, time.monotonic() - t0
+
+
+class ServerTest(unittest.TestCase):
+    server_args = ()
+
+    def setUp(self):
+        self.server = Server(*self.server_args)
+
+    def tearDown(self):
+        # Cancel whatever is still running so that the server stops quickly.
+        code, seconds = self.server.stop()
+        if code != 0:
+            print("\n".join(self.server.log()[-30:]), file=sys.stderr)
+        self.assertEqual(code, 0, "vigil serve must exit 0 on SIGTERM")
+
+    # helpers
+    def post_plan(self, plan, expect=202):
+        r = self.server.request("POST", "/v1/plans", plan)
+        self.assertEqual(r.status, expect, r.body)
+        return r
+
+    def submit(self, plan):
+        r = self.post_plan(plan)
+        doc = r.json()
+        check_schema(self, doc, "PlanCreated")
+        return doc["id"]
+
+    def status(self, plan_id, query=""):
+        r = self.server.request("GET", "/v1/plans/" + plan_id + query)
+        self.assertEqual(r.status, 200, r.body)
+        doc = r.json()
+        check_schema(self, doc, "PlanStatus")
+        return r, doc
+
+    def wait_for(self, plan_id, statuses, timeout=30):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            _, doc = self.status(plan_id, "?wait=1")
+            if doc["status"] in statuses:
+                return doc
+        self.fail("plan %s did not reach %s in %s s" % (plan_id, statuses, timeout))
+
+    def assert_problem(self, r, status, pointer=None, parameter=None):
+        self.assertEqual(r.status, status, r.body)
+        self.assertEqual(r.header("Content-Type"), "application/problem+json")
+        doc = r.json()
+        check_schema(self, doc, "Problem")
+        self.assertEqual(doc["status"], status)
+        for key in ("type", "title", "detail", "errors"):
+            self.assertIn(key, doc)
+        if pointer is not None:
+            self.assertIn(pointer, [e["pointer"] for e in doc["errors"]], doc)
+        if parameter is not None:
+            self.assertIn(parameter, [e.get("parameter") for e in doc["errors"]], doc)
+        self.assertTrue(r.header("X-Request-Id"))
+        return doc
+
+
+# ---- the tests --------------------------------------------------------------------------------
+
+
+class OperationsTest(ServerTest):
+    def test_healthz_readyz(self):
+        r = self.server.request("GET", "/healthz")
+        self.assertEqual(r.status, 200)
+        self.assertEqual(r.header("Content-Type"), "application/json")
+        check_schema(self, r.json(), "Health")
+        self.assertEqual(r.json(), {"status": "ok"})
+        r = self.server.request("GET", "/readyz")
+        self.assertEqual(r.status, 200)
+        self.assertEqual(r.json(), {"status": "ready"})
+
+    def test_openapi_is_the_repository_document(self):
+        r = self.server.request("GET", "/openapi.yaml")
+        self.assertEqual(r.status, 200)
+        self.assertEqual(r.header("Content-Type"), "application/yaml")
+        self.assertEqual(r.body, OPENAPI_BYTES)
+
+    def test_metrics(self):
+        self.server.request("GET", "/healthz")
+        self.server.request("GET", "/nowhere")
+        plan_id = self.submit(SMALL_PLAN)
+        self.wait_for(plan_id, {"succeeded"})
+        r = self.server.request("GET", "/metrics")
+        self.assertEqual(r.status, 200)
+        self.assertTrue(r.header("Content-Type").startswith("text/plain; version=0.0.4"))
+        text = r.body.decode()
+        for line in [
+            'vigil_http_requests_total{route="/healthz",method="GET",code="200"} 1',
+            'vigil_http_requests_total{route="unmatched",method="GET",code="404"} 1',
+            'vigil_http_requests_total{route="/v1/plans",method="POST",code="202"} 1',
+            'vigil_plans_finished_total{outcome="succeeded"} 1',
+            'vigil_plans_finished_total{outcome="failed"} 0',
+            "vigil_plan_queue_depth 0",
+            "vigil_plans_running 0",
+        ]:
+            self.assertIn(line, text)
+        self.assertRegex(text, r'vigil_http_request_duration_seconds_bucket\{route="/healthz",le="\+Inf"\} 1\n')
+        self.assertRegex(text, r'vigil_http_request_duration_seconds_count\{route="/v1/plans/\{id\}"\} \d+')
+        self.assertRegex(text, r"# TYPE vigil_http_request_duration_seconds histogram")
+        self.assertRegex(text, r"vigil_http_connections \d+")
+        m = re.search(r"^vigil_optimizer_seconds_total (\S+)$", text, re.M)
+        self.assertTrue(m and float(m.group(1)) > 0, text)
+        # Every sample line is "name{labels} value" or "name value".
+        for line in text.splitlines():
+            if line and not line.startswith("#"):
+                self.assertRegex(line, r'^[a-z_]+(\{[a-z_]+="[^"]*"(,[a-z_]+="[^"]*")*\})? [0-9.e+-]+$')
+
+    def test_request_id_and_log_line(self):
+        r = self.server.request("GET", "/healthz", headers={"X-Request-Id": "client-42.a:b"})
+        self.assertEqual(r.header("X-Request-Id"), "client-42.a:b")
+        r = self.server.request("GET", "/healthz", headers={"X-Request-Id": "bad id<script>" + "x" * 300})
+        rid = r.header("X-Request-Id")
+        self.assertTrue(rid.startswith("badidscript"))
+        self.assertEqual(len(rid), 128)
+        r = self.server.request("GET", "/healthz")
+        self.assertRegex(r.header("X-Request-Id"), r"^[0-9a-f]{32}$")
+        r = self.server.request("GET", "/v1/plans/nope", headers={"X-Request-Id": "err-1"})
+        self.assertEqual(r.status, 404)
+        self.assertEqual(r.header("X-Request-Id"), "err-1")
+        time.sleep(0.2)
+        log = "\n".join(self.server.log())
+        self.assertRegex(log, r"request_id=client-42\.a:b method=GET path=/healthz status=200 duration_ms=\d+\.\d+")
+        self.assertRegex(log, r"request_id=err-1 method=GET path=/v1/plans/nope status=404 duration_ms=")
+
+    def test_keep_alive(self):
+        conn = self.server.connection()
+        try:
+            for _ in range(3):
+                r = self.server.request("GET", "/healthz", conn=conn)
+                self.assertEqual(r.status, 200)
+            r = self.server.request("POST", "/v1/simulations", SIMULATION, conn=conn)
+            self.assertEqual(r.status, 200)
+            r = self.server.request("GET", "/nothing", conn=conn)  # an error keeps the connection
+            self.assertEqual(r.status, 404)
+            r = self.server.request("GET", "/healthz", conn=conn)
+            self.assertEqual(r.status, 200)
+        finally:
+            conn.close()
+        time.sleep(0.2)
+        self.assertIn("vigil_http_connections 1\n", self.server.request("GET", "/metrics").body.decode())
+
+
+class SimulationTest(ServerTest):
+    def test_simulation(self):
+        r = self.server.request("POST", "/v1/simulations", SIMULATION)
+        self.assertEqual(r.status, 200, r.body)
+        self.assertEqual(r.header("Content-Type"), "application/json")
+        doc = r.json()
+        check_schema(self, doc, "SimulationResult")
+        self.assertEqual(doc["model"], "hybrid_pr")
+        self.assertEqual(len(doc["trace"]["alertness"]), 48 * 6 + 1)
+
+    def test_simulation_errors(self):
+        r = self.server.request("POST", "/v1/simulations", b'{"start": ', {"Content-Type": "application/json"})
+        self.assert_problem(r, 400, pointer="")
+        bad = dict(SIMULATION, end="2026-03-01T12:00:00+01:00")
+        self.assert_problem(self.server.request("POST", "/v1/simulations", bad), 422, pointer="/end")
+        bad = dict(SIMULATION, tau_hours="long")
+        self.assert_problem(self.server.request("POST", "/v1/simulations", bad), 422, pointer="/tau_hours")
+        body = json.dumps(SIMULATION).encode()
+        # 415: no content type, another type, another charset; UTF-8 with a parameter is fine.
+        self.assert_problem(self.server.request("POST", "/v1/simulations", body), 415)
+        r = self.server.request("POST", "/v1/simulations", body, {"Content-Type": "text/plain"})
+        self.assert_problem(r, 415)
+        r = self.server.request("POST", "/v1/simulations", body, {"Content-Type": "application/json; charset=latin1"})
+        self.assert_problem(r, 415)
+        r = self.server.request("POST", "/v1/simulations", body, {"Content-Type": "Application/JSON; charset=UTF-8"})
+        self.assertEqual(r.status, 200)
+
+    def test_not_found_and_method_not_allowed(self):
+        for path in ["/index.html", "/v1", "/v1/plan", "/v1/plans/", "/v1/plans/abc/other", "/healthz/x", "/v2/plans"]:
+            self.assert_problem(self.server.request("GET", path), 404)
+        for method, path, allow in [
+            ("PUT", "/v1/plans", "GET, POST"),
+            ("GET", "/v1/simulations", "POST"),
+            ("DELETE", "/v1/simulations", "POST"),
+            ("POST", "/healthz", "GET"),
+            ("PATCH", "/v1/plans/0123456789abcdef0123456789abcdef", "GET, DELETE"),
+            ("POST", "/v1/plans/0123456789abcdef0123456789abcdef/result", "GET"),
+            ("DELETE", "/v1/plans/0123456789abcdef0123456789abcdef/events", "GET"),
+            ("POST", "/metrics", "GET"),
+        ]:
+            r = self.server.request(method, path, b"{}" if method in ("POST", "PUT", "PATCH") else None,
+                                    {"Content-Type": "application/json"})
+            self.assert_problem(r, 405)
+            self.assertEqual(r.header("Allow"), allow)
+
+    def test_body_limit(self):
+        big = b'{"start": "' + b"x" * (1024 * 1024 + 10) + b'"}'
+        r = self.server.request("POST", "/v1/simulations", big, {"Content-Type": "application/json"})
+        self.assert_problem(r, 413)
+        # A chunked body over the limit, too.
+        conn = self.server.connection()
+        try:
+            conn.putrequest("POST", "/v1/plans")
+            conn.putheader("Content-Type", "application/json")
+            conn.putheader("Transfer-Encoding", "chunked")
+            conn.endheaders()
+            try:
+                for _ in range(20):
+                    piece = b" " * 65536
+                    conn.send(b"%x\r\n%s\r\n" % (len(piece), piece))
+                conn.send(b"0\r\n\r\n")
+            except (BrokenPipeError, ConnectionResetError):
+                pass
+            r = conn.getresponse()
+            self.assertEqual(r.status, 413)
+            self.assertEqual(r.getheader("Connection"), "close")
+            r.read()
+        finally:
+            conn.close()
+        self.assertEqual(self.server.request("GET", "/healthz").status, 200)
+
+    def test_header_limit_and_broken_http(self):
+        out = self.server.raw(b"GET /healthz HTTP/1.1\r\nHost: x\r\nX-Big: " + b"a" * 20000 + b"\r\n\r\n")
+        self.assertTrue(out.startswith(b"HTTP/1.1 431 "), out[:200])
+        self.assertIn(b"application/problem+json", out)
+        out = self.server.raw(b"THIS IS NOT HTTP\r\n\r\n")
+        self.assertTrue(out.startswith(b"HTTP/1.1 400 "), out[:200])
+        body = out.split(b"\r\n\r\n", 1)[1]
+        check_schema(self, json.loads(body), "Problem")
+        self.assertEqual(self.server.request("GET", "/healthz").status, 200)
+
+
+class ExpectContinueTest(ServerTest):
+    def expect(self, path, body, content_type="application/json", length=None):
+        head = ("POST %s HTTP/1.1\r\nHost: x\r\nContent-Type: %s\r\nContent-Length: %d\r\n"
+                "Expect: 100-continue\r\n\r\n" % (path, content_type, len(body) if length is None else length))
+        s = socket.create_connection(("127.0.0.1", self.server.port), timeout=10)
+        s.sendall(head.encode())
+        first = s.recv(65536)
+        return s, first
+
+    def test_expect_100_continue(self):
+        body = json.dumps(SIMULATION).encode()
+        s, first = self.expect("/v1/simulations", body)
+        with s:
+            self.assertTrue(first.startswith(b"HTTP/1.1 100 Continue\r\n"), first)
+            s.sendall(body)
+            out = b""
+            while b"\r\n\r\n" not in out:
+                out += s.recv(65536)
+            self.assertTrue(out.startswith(b"HTTP/1.1 200 OK"), out[:200])
+
+    def test_expect_refused_without_body(self):
+        s, first = self.expect("/v1/simulations", b"", length=50 * 1024 * 1024)
+        with s:
+            self.assertTrue(first.startswith(b"HTTP/1.1 413 "), first)
+        s, first = self.expect("/v1/simulations", b"{}", content_type="text/csv")
+        with s:
+            self.assertTrue(first.startswith(b"HTTP/1.1 415 "), first)
+        s, first = self.expect("/v1/elsewhere", b"{}")
+        with s:
+            self.assertTrue(first.startswith(b"HTTP/1.1 404 "), first)
+
+
+class SlowClientTest(ServerTest):
+    server_args = ("--request-timeout", "0.5")
+
+    def test_slow_client_is_dropped(self):
+        s = socket.create_connection(("127.0.0.1", self.server.port), timeout=5)
+        with s:
+            t0 = time.monotonic()
+            s.sendall(b"GET /healthz HTTP/1.1\r\nHost: x\r\n")  # ... and never the end of the header
+            # Meanwhile other clients are served.
+            self.assertEqual(self.server.request("GET", "/healthz").status, 200)
+            data = s.recv(1024)  # the server closes: b"" (or a reset)
+            elapsed = time.monotonic() - t0
+            self.assertEqual(data, b"")
+            self.assertGreater(elapsed, 0.3)
+            self.assertLess(elapsed, 3.0)
+        # A body that trickles in too slowly is dropped as well.
+        s = socket.create_connection(("127.0.0.1", self.server.port), timeout=5)
+        with s:
+            s.sendall(b"POST /v1/simulations HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                      b"Content-Length: 100\r\n\r\n{")
+            t0 = time.monotonic()
+            try:
+                for _ in range(10):
+                    time.sleep(0.2)
+                    s.sendall(b" ")
+            except (BrokenPipeError, ConnectionResetError):
+                pass
+            try:
+                data = s.recv(1024)
+            except ConnectionResetError:
+                data = b""
+            self.assertEqual(data, b"")
+            self.assertLess(time.monotonic() - t0, 3.0)
+        time.sleep(0.1)
+        self.assertIn("dropped connection", "\n".join(self.server.log()))
+
+
+class PlanLifecycleTest(ServerTest):
+    def test_submit_poll_result(self):
+        r = self.post_plan(SMALL_PLAN)
+        doc = r.json()
+        check_schema(self, doc, "PlanCreated")
+        self.assertRegex(doc["id"], PLAN_ID)
+        self.assertIn(doc["status"], ("queued", "running"))
+        self.assertRegex(doc["created_at"], ISO_UTC)
+        self.assertEqual(r.header("Location"), "/v1/plans/" + doc["id"])
+        r, status = self.status(doc["id"])
+        if status["status"] in ("queued", "running"):
+            self.assertEqual(r.header("Retry-After"), "1")
+        final = self.wait_for(doc["id"], {"succeeded", "failed"})
+        self.assertEqual(final["status"], "succeeded", final)
+        self.assertEqual(final["progress"]["workers_done"], 1)
+        self.assertEqual(final["progress"]["workers_total"], 1)
+        self.assertEqual(final["progress"]["workers"][0]["id"], "w0")
+        self.assertGreater(final["progress"]["workers"][0]["iteration"], 0)
+        for key in ("created_at", "started_at", "finished_at"):
+            self.assertRegex(final[key], ISO_UTC)
+        r, _ = self.status(doc["id"])
+        self.assertIsNone(r.header("Retry-After"))
+        r = self.server.request("GET", r.header("Location") or "/v1/plans/%s/result" % doc["id"])
+        r = self.server.request("GET", "/v1/plans/%s/result" % doc["id"])
+        self.assertEqual(r.status, 200, r.body)
+        result = r.json()
+        check_schema(self, result, "PlanResult")
+        self.assertEqual(result["workers"][0]["id"], "w0")
+        self.assertEqual(result["window"], SMALL_PLAN["horizon"])
+        # Finished: cancelling is a conflict.
+        self.assert_problem(self.server.request("DELETE", "/v1/plans/" + doc["id"]), 409)
+        _, after = self.status(doc["id"])
+        self.assertEqual(after["status"], "succeeded")
+
+    def test_invalid_plans(self):
+        bad = json.loads(json.dumps(SMALL_PLAN))
+        bad["workers"][0]["shifts"][0]["end"] = "2026-03-02T22:00:00+01:00"
+        self.assert_problem(self.post_plan(bad, 422), 422, pointer="/workers/0/shifts/0/end")
+        bad = json.loads(json.dumps(SMALL_PLAN))
+        bad["workers"] = [dict(bad["workers"][0], id="w%d" % i) for i in range(51)]
+        self.assert_problem(self.post_plan(bad, 422), 422, pointer="/workers")
+        bad = json.loads(json.dumps(SMALL_PLAN))
+        bad["workers"][0]["shifts"] = bad["workers"][0]["shifts"] * 201
+        self.assert_problem(self.post_plan(bad, 422), 422, pointer="/workers/0/shifts")
+        bad = json.loads(json.dumps(SMALL_PLAN))
+        bad["horizon"]["end"] = "2026-06-02T08:00:00+01:00"
+        self.assert_problem(self.post_plan(bad, 422), 422, pointer="/horizon/end")
+        r = self.server.request("POST", "/v1/plans", b"[1, 2", {"Content-Type": "application/json"})
+        self.assert_problem(r, 400)
+        r = self.server.request("POST", "/v1/plans", b"", {"Content-Type": "application/json"})
+        self.assert_problem(r, 400)
+        r = self.server.request("POST", "/v1/plans", json.dumps(SMALL_PLAN).encode(), {"Content-Type": "text/json"})
+        self.assert_problem(r, 415)
+        r = self.server.request("GET", "/v1/plans?limit=5")
+        self.assertEqual(r.json()["items"], [])
+
+    def test_unknown_plan(self):
+        for method, path in [("GET", ""), ("DELETE", ""), ("GET", "/result"), ("GET", "/events"), ("GET", "?wait=1")]:
+            for plan_id in ["0123456789abcdef0123456789abcdef", "..", "%2e%2e", "a" * 300]:
+                p = "/v1/plans/" + plan_id
+                if "?" in path:
+                    p += path
+                else:
+                    p += path
+                self.assert_problem(self.server.request(method, p), 404)
+
+    def test_cancel_running_and_queued(self):
+        running = self.submit(BIG_PLAN)
+        queued = self.submit(BIG_PLAN)
+        self.wait_for(running, {"running"})
+        _, q = self.status(queued)
+        self.assertEqual(q["status"], "queued")
+        self.assertIsNone(q["started_at"])
+        # A plan that has not succeeded has no result yet: 409 with Retry-After.
+        r = self.server.request("GET", "/v1/plans/%s/result" % running)
+        self.assert_problem(r, 409)
+        self.assertEqual(r.header("Retry-After"), "1")
+        # Cancel the queued one, then the running one (stops within 200 ms).
+        r = self.server.request("DELETE", "/v1/plans/" + queued)
+        self.assertEqual(r.status, 200, r.body)
+        check_schema(self, r.json(), "PlanStatus")
+        self.assertEqual(r.json()["status"], "cancelled")
+        t0 = time.monotonic()
+        r = self.server.request("DELETE", "/v1/plans/" + running)
+        self.assertEqual(r.status, 200, r.body)
+        doc = r.json()
+        check_schema(self, doc, "PlanStatus")
+        # The service waits up to 200 ms for the optimizers to stop; on a loaded machine the
+        # record may still say running then, and says cancelled very soon after.
+        self.assertIn(doc["status"], ("cancelled", "running"))
+        after = self.wait_for(running, {"cancelled"}, timeout=5)
+        self.assertLess(time.monotonic() - t0, 2.0)
+        self.assertRegex(after["finished_at"], ISO_UTC)
+        # Cancelled: no result, and a second DELETE is a conflict.
+        self.assert_problem(self.server.request("GET", "/v1/plans/%s/result" % running), 409)
+        self.assert_problem(self.server.request("DELETE", "/v1/plans/" + running), 409)
+
+
+class ListTest(ServerTest):
+    server_args = ("--workers", "2")
+
+    def test_list_filter_limit_cursor(self):
+        ids = [self.submit(SMALL_PLAN) for _ in range(3)]
+        for i in ids:
+            self.wait_for(i, {"succeeded"})
+        cancelled = self.submit(BIG_PLAN)
+        self.assertEqual(self.server.request("DELETE", "/v1/plans/" + cancelled).status, 200)
+        self.wait_for(cancelled, {"cancelled"}, timeout=5)
+
+        r = self.server.request("GET", "/v1/plans")
+        self.assertEqual(r.status, 200)
+        page = r.json()
+        check_schema(self, page, "PlanList")
+        self.assertEqual([p["id"] for p in page["items"]], [cancelled] + ids[::-1])  # newest first
+        self.assertIsNone(page["next_cursor"])
+
+        seen = []
+        cursor = None
+        pages = 0
+        while True:
+            q = "/v1/plans?limit=2" + ("&cursor=" + cursor if cursor else "")
+            page = self.server.request("GET", q).json()
+            check_schema(self, page, "PlanList")
+            self.assertLessEqual(len(page["items"]), 2)
+            seen += [p["id"] for p in page["items"]]
+            pages += 1
+            cursor = page["next_cursor"]
+            if not cursor:
+                break
+            self.assertLess(pages, 5)
+        self.assertEqual(seen, [cancelled] + ids[::-1])
+        self.assertEqual(pages, 2)
+
+        page = self.server.request("GET", "/v1/plans?status=succeeded").json()
+        self.assertEqual(sorted(p["id"] for p in page["items"]), sorted(ids))
+        page = self.server.request("GET", "/v1/plans?status=cancelled&limit=10").json()
+        self.assertEqual([p["id"] for p in page["items"]], [cancelled])
+        page = self.server.request("GET", "/v1/plans?status=failed").json()
+        self.assertEqual(page, {"items": [], "next_cursor": None})
+
+        for query, parameter in [("status=done", "status"), ("limit=0", "limit"), ("limit=1001", "limit"),
+                                 ("limit=two", "limit"), ("limit=-1", "limit"), ("cursor=garbage!", "cursor")]:
+            self.assert_problem(self.server.request("GET", "/v1/plans?" + query), 400, parameter=parameter)
+
+
+class LongPollTest(ServerTest):
+    server_args = ("--workers", "1")
+
+    def test_long_poll(self):
+        running = self.submit(BIG_PLAN)
+        queued = self.submit(BIG_PLAN)
+        self.wait_for(running, {"running"})
+        # A running plan changes (progress) well before the timeout.
+        _, before = self.status(running)
+        t0 = time.monotonic()
+        r, doc = self.status(running, "?wait=10")
+        self.assertLess(time.monotonic() - t0, 5.0)
+        self.assertEqual(r.header("Retry-After"), "1")
+        self.assertTrue(doc["status"] != before["status"] or doc["progress"] != before["progress"])
+        # A queued plan behind it does not change: the answer comes after ~wait seconds.
+        t0 = time.monotonic()
+        r, doc = self.status(queued, "?wait=1.5")
+        elapsed = time.monotonic() - t0
+        self.assertEqual(doc["status"], "queued")
+        self.assertGreater(elapsed, 1.3)
+        self.assertLess(elapsed, 3.0)
+        # Cancelling wakes a long-poll at once.
+        result = {}
+
+        def poll():
+            result["r"] = self.server.request("GET", "/v1/plans/%s?wait=20" % queued)
+            result["t"] = time.monotonic()
+
+        t = threading.Thread(target=poll)
+        t.start()
+        time.sleep(0.3)
+        t_cancel = time.monotonic()
+        self.assertEqual(self.server.request("DELETE", "/v1/plans/" + queued).status, 200)
+        t.join(10)
+        self.assertEqual(result["r"].json()["status"], "cancelled")
+        self.assertLess(result["t"] - t_cancel, 1.0)
+        # A finished plan answers at once; wait out of range is a 400 naming it.
+        t0 = time.monotonic()
+        _, doc = self.status(queued, "?wait=30")
+        self.assertLess(time.monotonic() - t0, 0.5)
+        for bad in ["31", "-1", "abc", "1e3", ""]:
+            self.assert_problem(self.server.request("GET", "/v1/plans/%s?wait=%s" % (running, bad)), 400,
+                                parameter="wait")
+        self.server.request("DELETE", "/v1/plans/" + running)
+
+
+def read_events(resp, limit_seconds=30):
+    """Reads a text/event-stream to its end: returns [(event, data or None, id)], comments count."""
+    events, comments = [], 0
+    event, data, eid = None, [], None
+    deadline = time.monotonic() + limit_seconds
+    while time.monotonic() < deadline:
+        line = resp.readline()
+        if not line:
+            break
+        line = line.decode("utf-8").rstrip("\r\n")
+        if line == "":
+            if event is not None or data:
+                events.append((event or "message", "\n".join(data) if data else None, eid))
+            event, data, eid = None, [], None
+        elif line.startswith(":"):
+            comments += 1
+        else:
+            field, _, value = line.partition(":")
+            value = value[1:] if value.startswith(" ") else value
+            if field == "event":
+                event = value
+            elif field == "data":
+                data.append(value)
+            elif field == "id":
+                eid = value
+    return events, comments
+
+
+class EventStreamTest(ServerTest):
+    server_args = ("--workers", "1", "--heartbeat", "0.2")
+
+    def test_events(self):
+        plan = plan_request(days=28, workers=1, nights=27)  # about a second
+        plan_id = self.submit(plan)
+        conn = self.server.connection()
+        try:
+            conn.request("GET", "/v1/plans/%s/events" % plan_id, headers={"X-Request-Id": "sse-1"})
+            resp = conn.getresponse()
+            self.assertEqual(resp.status, 200)
+            self.assertTrue(resp.getheader("Content-Type").startswith("text/event-stream"))
+            self.assertEqual(resp.getheader("X-Request-Id"), "sse-1")
+            t0 = time.monotonic()
+            events, comments = read_events(resp)
+            self.assertLess(time.monotonic() - t0, 30)
+        finally:
+            conn.close()
+        names = [e[0] for e in events]
+        self.assertGreaterEqual(names.count("progress"), 2, names)
+        self.assertEqual(names.count("status"), 1, names)
+        self.assertEqual(names[-1], "status")
+        self.assertGreater(comments, 0, "heartbeat comments")
+        versions = []
+        for name, data, eid in events:
+            doc = json.loads(data)
+            check_schema(self, doc, "PlanStatus")
+            self.assertEqual(doc["id"], plan_id)
+            versions.append(int(eid))
+            if name == "progress":
+                self.assertIn(doc["status"], ("queued", "running"))
+        self.assertEqual(versions, sorted(versions))
+        self.assertEqual(json.loads(events[-1][1])["status"], "succeeded")
+        self.assertTrue(any(json.loads(d)["progress"]["workers"][0]["iteration"] > 0 for _, d, _ in events[:-1]))
+
+    def test_events_of_finished_and_unknown_plans(self):
+        plan_id = self.submit(SMALL_PLAN)
+        self.wait_for(plan_id, {"succeeded"})
+        conn = self.server.connection()
+        try:
+            conn.request("GET", "/v1/plans/%s/events" % plan_id)
+            resp = conn.getresponse()
+            events, _ = read_events(resp, 5)
+            # The stream ended; the connection is kept alive for the next request.
+            r = self.server.request("GET", "/healthz", conn=conn)
+            self.assertEqual(r.status, 200)
+        finally:
+            conn.close()
+        self.assertEqual([e[0] for e in events], ["status"])
+        self.assertEqual(json.loads(events[0][1])["status"], "succeeded")
+        self.assert_problem(self.server.request("GET", "/v1/plans/%s/events" % ("f" * 32)), 404)
+
+
+class QueueFullTest(ServerTest):
+    server_args = ("--workers", "1", "--queue-limit", "1")
+
+    def test_queue_full(self):
+        first = self.submit(BIG_PLAN)
+        self.wait_for(first, {"running"})
+        second = self.submit(BIG_PLAN)
+        statuses = []
+        for _ in range(3):
+            r = self.server.request("POST", "/v1/plans", BIG_PLAN)
+            statuses.append(r.status)
+            if r.status == 503:
+                self.assert_problem(r, 503)
+                self.assertRegex(r.header("Retry-After"), r"^[1-9]\d*$")
+        self.assertEqual(statuses, [503, 503, 503])
+        # Cancelling the queued plan frees the slot.
+        self.assertEqual(self.server.request("DELETE", "/v1/plans/" + second).status, 200)
+        third = self.submit(SMALL_PLAN)
+        for plan_id in (first, third):
+            self.server.request("DELETE", "/v1/plans/" + plan_id)
+
+
+class IdempotencyTest(ServerTest):
+    def test_same_key_same_body_replays(self):
+        key = {"Idempotency-Key": "retry-1"}
+        first = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=key)
+        self.assertEqual(first.status, 202, first.body)
+        plan_id = first.json()["id"]
+        self.assertIsNone(first.header("Idempotent-Replayed"))
+        # The body re-serialized differently is still the same request.
+        again = self.server.request("POST", "/v1/plans", json.dumps(SMALL_PLAN, indent=2).encode(),
+                                    headers=dict(key, **{"Content-Type": "application/json"}))
+        self.assertEqual(again.status, 202, again.body)
+        check_schema(self, again.json(), "PlanCreated")
+        self.assertEqual(again.json()["id"], plan_id)
+        self.assertEqual(again.header("Location"), "/v1/plans/" + plan_id)
+        self.assertEqual(again.header("Idempotent-Replayed"), "true")
+        self.wait_for(plan_id, ("succeeded",))
+        after = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=key)
+        self.assertEqual(after.status, 202)
+        self.assertEqual(after.json()["id"], plan_id)
+        self.assertEqual(after.json()["status"], "succeeded")
+        page = self.server.request("GET", "/v1/plans").json()
+        self.assertEqual([p["id"] for p in page["items"]], [plan_id])
+        # Without a key, or with another, a new plan.
+        self.assertNotEqual(self.submit(SMALL_PLAN), plan_id)
+        other = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers={"Idempotency-Key": "retry-2"})
+        self.assertNotEqual(other.json()["id"], plan_id)
+
+    def test_same_key_different_body_is_422(self):
+        key = {"Idempotency-Key": "k-422"}
+        first = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=key)
+        self.assertEqual(first.status, 202)
+        r = self.server.request("POST", "/v1/plans", plan_request(days=3), headers=key)
+        doc = self.assert_problem(r, 422)
+        self.assertTrue(doc["type"].endswith("idempotency-key-reused"), doc)
+        self.assertIn(first.json()["id"], doc["detail"])
+
+    def test_bad_key_is_400(self):
+        r = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers={"Idempotency-Key": "x" * 256})
+        self.assert_problem(r, 400, parameter="Idempotency-Key")
+
+
+class ApiKeysTest(ServerTest):
+    def setUp(self):
+        import tempfile
+        self.keys_dir = tempfile.mkdtemp(prefix="vigil-keys-")
+        self.keys_file = os.path.join(self.keys_dir, "keys")
+        with open(self.keys_file, "w") as f:
+            f.write("# API keys\nkey-alice alice\n\nkey-bob   bob\nkey-alice-2 alice\nkey-anon\n")
+        self.server_args = ("--api-keys", self.keys_file)
+        super().setUp()
+
+    def tearDown(self):
+        super().tearDown()
+        import shutil
+        shutil.rmtree(self.keys_dir, ignore_errors=True)
+
+    def as_(self, key):
+        return {"Authorization": "Bearer " + key}
+
+    def test_requests_without_a_valid_key_are_401(self):
+        for method, path, body in (("GET", "/v1/plans", None), ("POST", "/v1/plans", SMALL_PLAN),
+                                   ("GET", "/v1/plans/" + "0" * 32, None),
+                                   ("POST", "/v1/simulations", SIMULATION)):
+            for headers in ({}, self.as_("wrong"), {"Authorization": "Basic a2V5LWFsaWNlOg=="}):
+                r = self.server.request(method, path, body, headers=headers)
+                self.assert_problem(r, 401)
+                self.assertTrue(r.header("WWW-Authenticate").startswith("Bearer"), r.headers)
+        # Operations endpoints stay open.
+        self.assertEqual(self.server.request("GET", "/healthz").status, 200)
+        self.assertEqual(self.server.request("GET", "/metrics").status, 200)
+        r = self.server.request("POST", "/v1/simulations", SIMULATION, headers=self.as_("key-anon"))
+        self.assertEqual(r.status, 200, r.body)
+
+    def test_a_key_sees_only_its_own_plans(self):
+        r = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=self.as_("key-alice"))
+        self.assertEqual(r.status, 202, r.body)
+        alice = r.json()["id"]
+        r = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=self.as_("key-bob"))
+        bob = r.json()["id"]
+        for path in ("", "/result", "/events"):
+            r = self.server.request("GET", "/v1/plans/" + alice + path, headers=self.as_("key-bob"))
+            self.assert_problem(r, 404)
+        r = self.server.request("DELETE", "/v1/plans/" + alice, headers=self.as_("key-bob"))
+        self.assert_problem(r, 404)
+        # Another key with the same name is the same owner.
+        for key in ("key-alice", "key-alice-2"):
+            deadline = time.monotonic() + 30
+            while True:
+                r = self.server.request("GET", "/v1/plans/%s?wait=1" % alice, headers=self.as_(key))
+                self.assertEqual(r.status, 200, r.body)
+                if r.json()["status"] == "succeeded":
+                    break
+                self.assertLess(time.monotonic(), deadline)
+            self.assertEqual(self.server.request("GET", "/v1/plans/%s/result" % alice,
+                                                 headers=self.as_(key)).status, 200)
+        listed = self.server.request("GET", "/v1/plans", headers=self.as_("key-alice")).json()
+        self.assertEqual([p["id"] for p in listed["items"]], [alice])
+        listed = self.server.request("GET", "/v1/plans", headers=self.as_("key-bob")).json()
+        self.assertEqual([p["id"] for p in listed["items"]], [bob])
+        self.assertEqual(self.server.request("GET", "/v1/plans", headers=self.as_("key-anon")).json()["items"], [])
+        # Idempotency keys are per owner.
+        key = {"Idempotency-Key": "shared"}
+        a = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=dict(self.as_("key-alice"), **key))
+        b = self.server.request("POST", "/v1/plans", SMALL_PLAN, headers=dict(self.as_("key-bob"), **key))
+        self.assertEqual((a.status, b.status), (202, 202))
+        self.assertNotEqual(a.json()["id"], b.json()["id"])
+
+    def test_bad_keys_file_fails_start(self):
+        for content, message in (("", "no keys"), ("k1 a\nk1 b\n", "duplicate")):
+            with open(self.keys_file, "w") as f:
+                f.write(content)
+            p = subprocess.run([BINARY, "serve", "--memory", "--port", "0", "--api-keys", self.keys_file],
+                               stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               text=True, timeout=15)
+            self.assertNotEqual(p.returncode, 0)
+            self.assertIn(message, p.stderr)
+        p = subprocess.run([BINARY, "serve", "--memory", "--port", "0", "--api-keys", self.keys_file + ".missing"],
+                           stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                           text=True, timeout=15)
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("cannot read the API keys file", p.stderr)
+
+
+# ---- documents: every emitted field described, calendars, SVG ---------------------------------
+
+
+def _resolve(schema):
+    while isinstance(schema, dict) and "$ref" in schema:
+        schema = SPEC["components"]["schemas"][schema["$ref"].split("/")[-1]]
+    return schema
+
+
+def undocumented(document, schema, path=""):
+    """The JSON Pointers of members of `document` that `schema` (with its $refs, allOf, oneOf and
+    anyOf) does not describe: where a response carries a field that openapi.yaml is silent about."""
+    schema = _resolve(schema)
+    if not isinstance(schema, dict):
+        return []
+    parts = [_resolve(s) for key in ("allOf", "oneOf", "anyOf") for s in schema.get(key, [])]
+    out = []
+    if isinstance(document, dict):
+        properties = dict(schema.get("properties", {}))
+        extra = schema.get("additionalProperties")
+        for p in parts:
+            properties.update(p.get("properties", {}))
+            if p.get("additionalProperties") not in (None, False):
+                extra = p["additionalProperties"]
+        for key, value in document.items():
+            if key in properties:
+                out += undocumented(value, properties[key], path + "/" + key)
+            elif isinstance(extra, dict):
+                out += undocumented(value, extra, path + "/" + key)
+            elif extra is not True:
+                out.append(path + "/" + key)
+    elif isinstance(document, list):
+        items = schema.get("items") or next((p["items"] for p in parts if "items" in p), None)
+        if items:
+            for i, value in enumerate(document):
+                out += undocumented(value, items, "%s/%d" % (path, i))
+    return out
+
+
+def check_documented(test, document, schema_name):
+    """check_schema, and every member of the document is described by the schema."""
+    check_schema(test, document, schema_name)
+    missing = sorted(set(re.sub(r"/\d+(?=/|$)", "/*", p) for p in
+                         undocumented(document, {"$ref": "#/components/schemas/" + schema_name})))
+    test.assertEqual(missing, [], "fields of %s that openapi.yaml does not describe" % schema_name)
+
+
+def parse_time(text):
+    return dt.datetime.fromisoformat(text.replace("Z", "+00:00"))
+
+
+def ics_utc(text):
+    """An ISO-8601 time (or Unix seconds) as RFC 5545 UTC: 20260302T070000Z."""
+    t = parse_time(text) if isinstance(text, str) else dt.datetime.fromtimestamp(text, dt.timezone.utc)
+    return t.astimezone(dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+
+
+def parse_ics(test, data):
+    """Parses an iCalendar file strictly enough for the tests: CRLF lines of at most 75 octets,
+    unfolded; returns the calendar's properties and its events, each a dict of property -> value."""
+    test.assertTrue(data.endswith(b"\r\n"))
+    physical = data[:-2].split(b"\r\n")
+    for line in physical:
+        test.assertNotIn(b"\n", line)
+        test.assertLessEqual(len(line), 75, line)
+    lines = []
+    for line in physical:
+        text = line.decode("utf-8")
+        if text.startswith((" ", "\t")):
+            lines[-1] += text[1:]
+        else:
+            lines.append(text)
+    test.assertEqual(lines[0], "BEGIN:VCALENDAR")
+    test.assertEqual(lines[-1], "END:VCALENDAR")
+    calendar, events, current = {}, [], None
+    for text in lines[1:-1]:
+        name, _, value = text.partition(":")
+        if text == "BEGIN:VEVENT":
+            test.assertIsNone(current, "nested VEVENT")
+            current = {}
+        elif text == "END:VEVENT":
+            events.append(current)
+            current = None
+        elif current is not None:
+            current[name] = value
+        else:
+            calendar[name] = value
+    test.assertIsNone(current, "unterminated VEVENT")
+    return calendar, events
+
+
+def expected_light_events(plan, worker):
+    """The calendar's light events recomputed from a plan's JSON (api/calendar_ics.h):
+    [(kind, start, end)] with Unix-second bounds, bright light (lux >= half the plan's max_lux)
+    while awake and 0-lux stretches while awake and off shift, pieces touching within a second
+    merged, blocks under five minutes dropped."""
+    max_lux = plan["request"]["light"]["max_lux"]
+    spans = lambda items: sorted((parse_time(i["start"]).timestamp(), parse_time(i["end"]).timestamp())
+                                 for i in items)
+    sleep = spans(worker["sleep_episodes"])
+    busy = sorted(sleep + spans(worker["shifts"]))
+    light = sorted((parse_time(l["start"]).timestamp(), parse_time(l["end"]).timestamp(), l["lux"])
+                   for l in worker["light"])
+
+    def minus(a, b, cut):
+        out, start = [], a
+        for c0, c1 in cut:
+            if c1 <= start:
+                continue
+            if c0 >= b:
+                break
+            if c0 > start:
+                out.append((start, c0))
+            start = max(start, c1)
+            if start >= b:
+                break
+        if start < b:
+            out.append((start, b))
+        return out
+
+    def blocks(keep, cut):
+        out = []
+        for a, b, lux in light:
+            if not keep(lux):
+                continue
+            for p0, p1 in minus(a, b, cut):
+                if out and abs(out[-1][1] - p0) < 1.0:
+                    out[-1][1] = p1
+                else:
+                    out.append([p0, p1])
+        return [(a, b) for a, b in out if b - a >= 5 * 60 - 1e-6]
+
+    events = [("light", a, b) for a, b in blocks(lambda l: l > 0 and l >= 0.5 * max_lux, sleep)] if max_lux > 0 else []
+    events += [("dark", a, b) for a, b in blocks(lambda l: l <= 0, busy)]
+    return sorted(events, key=lambda e: e[1])
+
+
+SVG_NS = "{http://www.w3.org/2000/svg}"
+
+
+def parse_svg(test, data):
+    import xml.etree.ElementTree as ET
+    root = ET.fromstring(data)
+    test.assertEqual(root.tag, SVG_NS + "svg")
+    for element in root.iter():
+        test.assertNotIn(element.tag, (SVG_NS + "script", SVG_NS + "image", SVG_NS + "foreignObject"))
+    return root
+
+
+def svg_elements(root, tag, cls):
+    """The <tag> elements whose class attribute holds every class in `cls` ("sleep main")."""
+    want = set(cls.split())
+    return [e for e in root.iter(SVG_NS + tag) if want <= set(e.get("class", "").split())]
+
+
+def svg_texts(root, cls):
+    return ["".join(e.itertext()) for e in svg_elements(root, "text", cls)]
+
+
+with open(os.path.join(ROOT, "examples", "optimize-three-nights.json")) as f:
+    THREE_NIGHTS = json.load(f)  # worker night-nurse; ~0.1 s; has naps, bright light and dark blocks
+with open(os.path.join(ROOT, "examples", "roster-berlin-dst.csv"), "rb") as f:
+    BERLIN_DST_CSV = f.read()
+BERLIN = None
+try:
+    from zoneinfo import ZoneInfo
+    BERLIN = ZoneInfo("Europe/Berlin")
+except Exception:  # no tz database for Python: the offset checks below use the server's own
+    pass
+# SMALL_PLAN as a CSV roster, with its horizon in the query ('+' written as %2B and as is).
+SMALL_CSV = ("worker,start,end\r\nw0,%s,%s\r\n" % (SMALL_PLAN["workers"][0]["shifts"][0]["start"],
+                                                   SMALL_PLAN["workers"][0]["shifts"][0]["end"])).encode()
+SMALL_CSV_QUERY = "?horizon_start=%s&horizon_end=%s" % (SMALL_PLAN["horizon"]["start"].replace("+", "%2B"),
+                                                        SMALL_PLAN["horizon"]["end"])
+
+
+class WorkerViewsTest(ServerTest):
+    """GET /v1/plans/{id}/workers/{worker}/plot.svg and .../schedule.ics."""
+
+    def test_plot_and_calendar_of_a_plan(self):
+        plan_id = self.submit(THREE_NIGHTS)
+        final = self.wait_for(plan_id, {"succeeded", "failed"})
+        self.assertEqual(final["status"], "succeeded", final)
+        plan = self.server.request("GET", "/v1/plans/%s/result" % plan_id).json()
+        check_documented(self, plan, "PlanResult")
+        worker = plan["workers"][0]
+        self.assertEqual(worker["id"], "night-nurse")
+        base = "/v1/plans/%s/workers/night-nurse" % plan_id
+
+        # The figure.
+        r = self.server.request("GET", base + "/plot.svg")
+        self.assertEqual(r.status, 200, r.body)
+        self.assertEqual(r.header("Content-Type"), "image/svg+xml")
+        root = parse_svg(self, r.body)
+        self.assertIn("night-nurse", "".join(root.find(SVG_NS + "title").itertext()))
+        legend = svg_texts(root, "legend-label")
+        for label in ("optimized plan", "spontaneous baseline", "sleep", "nap", "shift"):
+            self.assertIn(label, legend)
+        self.assertTrue(any(l.startswith("light") for l in legend), legend)
+        episodes = worker["sleep_episodes"]
+        naps = [e for e in episodes if e["kind"] == "nap"]
+        self.assertGreater(len(naps), 0, "the example plans naps")
+        self.assertEqual(len(svg_elements(root, "rect", "sleep main")), len(episodes) - len(naps))
+        self.assertEqual(len(svg_elements(root, "rect", "sleep nap")), len(naps))
+        self.assertEqual(len(svg_elements(root, "rect", "shift")), len(worker["shifts"]))
+        self.assertEqual(len(svg_elements(root, "rect", "light")), sum(1 for l in worker["light"] if l["lux"] > 0))
+        self.assertGreaterEqual(len(svg_elements(root, "polyline", "trace plan")), 1)
+        self.assertGreaterEqual(len(svg_elements(root, "polyline", "trace baseline")), 1)
+        # Local clock times on the axis (the plan's +01:00): 6-hour ticks.
+        ticks = set(svg_texts(root, "tick-x"))
+        self.assertTrue(ticks and ticks <= {"00:00", "06:00", "12:00", "18:00"}, ticks)
+
+        # The calendar.
+        r = self.server.request("GET", base + "/schedule.ics")
+        self.assertEqual(r.status, 200, r.body)
+        self.assertEqual(r.header("Content-Type"), "text/calendar; charset=utf-8")
+        self.assertEqual(r.header("Content-Disposition"), 'attachment; filename="night-nurse.ics"')
+        calendar, events = parse_ics(self, r.body)
+        self.assertEqual(calendar["VERSION"], "2.0")
+        self.assertEqual(calendar["METHOD"], "PUBLISH")
+        self.assertIn("night-nurse", calendar["X-WR-CALNAME"])
+        light = expected_light_events(plan, worker)
+        self.assertGreater(sum(1 for k, _, _ in light if k == "light"), 0)
+        self.assertGreater(sum(1 for k, _, _ in light if k == "dark"), 0)
+        self.assertEqual(len(events), len(episodes) + len(light))
+        self.assertEqual(len({e["UID"] for e in events}), len(events))
+        # Sleep and naps: one event each, at the plan's times (in UTC).
+        sleep_events = [e for e in events if e["CATEGORIES"] == "Sleep"]
+        self.assertEqual([(e["SUMMARY"], e["DTSTART"], e["DTEND"]) for e in sleep_events],
+                         [("Nap" if s["kind"] == "nap" else "Sleep", ics_utc(s["start"]), ics_utc(s["end"]))
+                          for s in sorted(episodes, key=lambda s: parse_time(s["start"]))])
+        # Light: bright-light and light-avoidance blocks as recomputed from the JSON plan.
+        light_events = [e for e in events if e["CATEGORIES"] == "Light"]
+        self.assertEqual([(e["UID"].split("-")[1], e["DTSTART"], e["DTEND"]) for e in light_events],
+                         [(k, ics_utc(a), ics_utc(b)) for k, a, b in light])
+        for e in light_events:
+            self.assertEqual(e["TRANSP"], "TRANSPARENT")
+            if e["UID"].split("-")[1] == "light":
+                self.assertRegex(e["SUMMARY"], r"^Bright light \(\d+ lux\)$")
+            else:
+                self.assertEqual(e["SUMMARY"], "Avoid light: dim light / blue-blocking glasses")
+        # Every event lies in the plan window; DTSTAMP is the plan's finish time.
+        window = (ics_utc(plan["window"]["start"]), ics_utc(plan["window"]["end"]))
+        for e in events:
+            self.assertTrue(window[0] <= e["DTSTART"] < e["DTEND"] <= window[1], e)
+            self.assertEqual(e["DTSTAMP"], ics_utc(final["finished_at"]))
+        # A second download is the same file.
+        self.assertEqual(self.server.request("GET", base + "/schedule.ics").body, r.body)
+
+        # Errors: an unknown worker (also one with odd characters), an unknown plan, wrong methods.
+        for worker_path, shown in (("nobody", "nobody"), ("..%2F..%2Fetc%2Fpasswd", "../../etc/passwd"),
+                                   ("%3Cscript%3E", "<script>"), ("night%20nurse", "night nurse"),
+                                   ("Night-Nurse", "Night-Nurse")):
+            for leaf in ("/plot.svg", "/schedule.ics"):
+                r = self.server.request("GET", "/v1/plans/%s/workers/%s%s" % (plan_id, worker_path, leaf))
+                doc = self.assert_problem(r, 404)
+                self.assertTrue(doc["type"].endswith("/worker-not-found"), doc)
+                self.assertIn('no worker "%s"' % shown, doc["detail"])
+        self.assertEqual(self.server.request("GET", "/v1/plans/%s/workers/night%%2Dnurse/plot.svg" % plan_id).status, 200)
+        for path in ("/workers/a/b/plot.svg", "/workers//plot.svg", "/workers/night-nurse/plot.png",
+                     "/workers/night-nurse"):
+            doc = self.assert_problem(self.server.request("GET", "/v1/plans/" + plan_id + path), 404)
+            self.assertTrue(doc["type"].endswith("/not-found"), doc)
+        for unknown in ("f" * 32, "..", "%2e%2e"):
+            doc = self.assert_problem(self.server.request("GET", "/v1/plans/%s/workers/w0/schedule.ics" % unknown), 404)
+            self.assertTrue(doc["type"].endswith("/plan-not-found"), doc)
+        for method in ("POST", "DELETE"):
+            r = self.server.request(method, base + "/plot.svg", b"{}" if method == "POST" else None,
+                                    {"Content-Type": "application/json"})
+            self.assert_problem(r, 405)
+            self.assertEqual(r.header("Allow"), "GET")
+
+        # Metrics and logs name the route templates.
+        text = self.server.request("GET", "/metrics").body.decode()
+        self.assertRegex(text, r'vigil_http_requests_total\{route="/v1/plans/\{id\}/workers/\{worker\}/plot\.svg",'
+                               r'method="GET",code="200"\} 2\n')
+        self.assertRegex(text, r'vigil_http_requests_total\{route="/v1/plans/\{id\}/workers/\{worker\}/schedule\.ics",'
+                               r'method="GET",code="200"\} 2\n')
+        self.assertRegex(text, r'vigil_http_requests_total\{route="/v1/plans/\{id\}/workers/\{worker\}/plot\.svg",'
+                               r'method="POST",code="405"\} 1\n')
+
+    def test_unfinished_and_cancelled_plans_are_409(self):
+        plan_id = self.submit(BIG_PLAN)  # seconds of work on one worker thread
+        for leaf in ("/plot.svg", "/schedule.ics"):
+            r = self.server.request("GET", "/v1/plans/%s/workers/w3%s" % (plan_id, leaf))
+            _, status = self.status(plan_id)
+            if status["status"] in ("queued", "running"):
+                doc = self.assert_problem(r, 409)
+                self.assertTrue(doc["type"].endswith("/plan-not-succeeded"), doc)
+                self.assertEqual(r.header("Retry-After"), "1")
+            # The plan's workers are known before it finishes: a wrong one is 404 at once.
+            r = self.server.request("GET", "/v1/plans/%s/workers/w99%s" % (plan_id, leaf))
+            self.assertTrue(self.assert_problem(r, 404)["type"].endswith("/worker-not-found"))
+        self.assertEqual(self.server.request("DELETE", "/v1/plans/" + plan_id).status, 200)
+        self.wait_for(plan_id, {"cancelled"}, timeout=10)
+        r = self.server.request("GET", "/v1/plans/%s/workers/w3/schedule.ics" % plan_id)
+        doc = self.assert_problem(r, 409)
+        self.assertIsNone(r.header("Retry-After"))
+        self.assertIn("cancelled", doc["detail"])
+
+
+class SimulationSvgTest(ServerTest):
+    def test_accept_chooses_json_or_svg(self):
+        as_json = self.server.request("POST", "/v1/simulations", SIMULATION)
+        self.assertEqual(as_json.status, 200)
+        result = as_json.json()
+        check_documented(self, result, "SimulationResult")
+        r = self.server.request("POST", "/v1/simulations", SIMULATION, headers={"Accept": "image/svg+xml"})
+        self.assertEqual(r.status, 200, r.body)
+        self.assertEqual(r.header("Content-Type"), "image/svg+xml")
+        self.assertEqual(r.header("Vary"), "Accept")
+        root = parse_svg(self, r.body)
+        self.assertEqual(len(svg_elements(root, "rect", "shift")), len(SIMULATION["shifts"]))
+        self.assertEqual(len(svg_elements(root, "rect", "sleep")), len(result["sleep_episodes"]))
+        self.assertGreater(len(result["sleep_episodes"]), 0)
+        self.assertEqual(len(svg_elements(root, "polyline", "trace baseline")), 0)
+        self.assertIn("alertness", svg_texts(root, "legend-label"))
+        for accept in ("*/*", "application/json", "application/*", "image/svg+xml;q=0.5, application/json",
+                       "image/svg+xml, application/json"):
+            r = self.server.request("POST", "/v1/simulations", SIMULATION, headers={"Accept": accept})
+            self.assertEqual((r.status, r.header("Content-Type")), (200, "application/json"), accept)
+        for accept in ("image/*", "text/html,image/svg+xml;q=0.9,*/*;q=0.8"):
+            r = self.server.request("POST", "/v1/simulations", SIMULATION, headers={"Accept": accept})
+            self.assertEqual((r.status, r.header("Content-Type")), (200, "image/svg+xml"), accept)
+        for accept in ("text/html", "image/png, text/*", "image/svg+xml;q=0, application/json;q=0"):
+            r = self.server.request("POST", "/v1/simulations", SIMULATION, headers={"Accept": accept})
+            doc = self.assert_problem(r, 406)
+            self.assertTrue(doc["type"].endswith("/not-acceptable"), doc)
+        # An invalid simulation is a problem document even when SVG was asked for.
+        bad = dict(SIMULATION, end="2026-03-01T12:00:00+01:00")
+        r = self.server.request("POST", "/v1/simulations", bad, headers={"Accept": "image/svg+xml"})
+        self.assert_problem(r, 422, pointer="/end")
+
+    def test_time_zone_in_requests_and_results(self):
+        request = {"start": "2026-03-28T12:00:00", "end": "2026-03-30T12:00:00", "timezone": "Europe/Berlin",
+                   "shifts": [{"start": "2026-03-28T22:00:00", "end": "2026-03-29T06:00:00"}]}
+        check_schema(self, request, "SimulationRequest")
+        r = self.server.request("POST", "/v1/simulations", request)
+        self.assertEqual(r.status, 200, r.body)
+        result = r.json()
+        check_documented(self, result, "SimulationResult")
+        self.assertEqual(result["timezone"], "Europe/Berlin")
+        self.assertEqual((result["start"], result["end"]), ("2026-03-28T12:00:00+01:00", "2026-03-30T12:00:00+02:00"))
+        r = self.server.request("POST", "/v1/simulations", request, headers={"Accept": "image/svg+xml"})
+        self.assertEqual(r.status, 200)
+        self.assertEqual(len(svg_elements(parse_svg(self, r.body), "rect", "shift")), 1)
+
+
+class CsvRosterTest(ServerTest):
+    def post_csv(self, query, body, headers=None, content_type="text/csv"):
+        return self.server.request("POST", "/v1/plans" + query, body,
+                                   dict({"Content-Type": content_type}, **(headers or {})))
+
+    def test_csv_roster_end_to_end(self):
+        key = {"Idempotency-Key": "csv-roster-1"}
+        r = self.post_csv(SMALL_CSV_QUERY, SMALL_CSV, key)
+        self.assertEqual(r.status, 202, r.body)
+        created = r.json()
+        check_schema(self, created, "PlanCreated")
+        self.assertEqual(r.header("Location"), "/v1/plans/" + created["id"])
+        # A retry replays; the same key for another roster is 422.
+        again = self.post_csv(SMALL_CSV_QUERY, SMALL_CSV.replace(b"\r\n", b"\n"), key)
+        self.assertEqual(again.status, 202, again.body)
+        self.assertEqual(again.json()["id"], created["id"])
+        self.assertEqual(again.header("Idempotent-Replayed"), "true")
+        other = self.post_csv(SMALL_CSV_QUERY + "&objective=cumulative_alertness", SMALL_CSV, key)
+        self.assertTrue(self.assert_problem(other, 422)["type"].endswith("/idempotency-key-reused"))
+        final = self.wait_for(created["id"], {"succeeded", "failed"})
+        self.assertEqual(final["status"], "succeeded", final)
+        self.assertEqual([w["id"] for w in final["progress"]["workers"]], ["w0"])
+        plan = self.server.request("GET", "/v1/plans/%s/result" % created["id"]).json()
+        check_documented(self, plan, "PlanResult")
+        # The same plan as the equivalent JSON roster would give.
+        self.assertEqual(plan["request"]["horizon"], SMALL_PLAN["horizon"])
+        self.assertEqual(plan["request"]["objective"], "shift_alertness")
+        self.assertNotIn("timezone", plan["request"])
+        self.assertEqual(plan["workers"][0]["shifts"], SMALL_PLAN["workers"][0]["shifts"])
+        self.assertEqual(self.server.request("GET", "/v1/plans/%s/workers/w0/plot.svg" % created["id"]).status, 200)
+        # The default horizon: 24 h before the first shift until the end of the last.
+        r = self.post_csv("", SMALL_CSV)
+        self.assertEqual(r.status, 202, r.body)
+        self.wait_for(r.json()["id"], {"succeeded"})
+        plan = self.server.request("GET", "/v1/plans/%s/result" % r.json()["id"]).json()
+        self.assertEqual(plan["window"], {"start": "2026-03-01T23:00:00+01:00", "end": "2026-03-03T07:00:00+01:00"})
+
+    def test_csv_roster_across_dst_in_berlin(self):
+        r = self.post_csv("?timezone=Europe/Berlin&objective=shift_alertness", BERLIN_DST_CSV)
+        self.assertEqual(r.status, 202, r.body)
+        plan_id = r.json()["id"]
+        final = self.wait_for(plan_id, {"succeeded", "failed"}, timeout=60)
+        self.assertEqual(final["status"], "succeeded", final)
+        plan = self.server.request("GET", "/v1/plans/%s/result" % plan_id).json()
+        check_documented(self, plan, "PlanResult")
+        self.assertEqual(plan["request"]["timezone"], "Europe/Berlin")
+        # Spring forward on Sunday 29 March 2026: +01:00 before 02:00 local, +02:00 after.
+        self.assertEqual(plan["window"], {"start": "2026-03-26T22:00:00+01:00", "end": "2026-03-30T06:00:00+02:00"})
+        workers = {w["id"]: w for w in plan["workers"]}
+        self.assertEqual(list(workers), ["night-nurse", "day-nurse"])
+        nights = workers["night-nurse"]["shifts"]
+        self.assertEqual(nights, [
+            {"start": "2026-03-27T22:00:00+01:00", "end": "2026-03-28T06:00:00+01:00"},
+            {"start": "2026-03-28T22:00:00+01:00", "end": "2026-03-29T06:00:00+02:00"},
+            {"start": "2026-03-29T22:00:00+02:00", "end": "2026-03-30T06:00:00+02:00"}])
+        hours = [(parse_time(s["end"]) - parse_time(s["start"])).total_seconds() / 3600 for s in nights]
+        self.assertEqual(hours, [8.0, 7.0, 8.0])  # the short night
+        self.assertEqual([s["start"] for s in workers["day-nurse"]["shifts"]],
+                         ["2026-03-28T07:00:00+01:00", "2026-03-29T07:00:00+02:00"])  # 07:00 on the wall clock
+        # Every time in the plan carries Berlin's offset at that instant; both offsets occur.
+        offsets = set()
+        switch = dt.datetime(2026, 3, 29, 1, 0, tzinfo=dt.timezone.utc)
+        for w in plan["workers"]:
+            for item in w["light"] + w["sleep_episodes"] + w["shifts"]:
+                for key in ("start", "end"):
+                    t = parse_time(item[key])
+                    offset = t.utcoffset()
+                    offsets.add(offset)
+                    expected = dt.timedelta(hours=2 if t >= switch else 1)
+                    if BERLIN is not None:
+                        expected = t.astimezone(BERLIN).utcoffset()
+                    self.assertEqual(offset, expected, item[key])
+        self.assertEqual(offsets, {dt.timedelta(hours=1), dt.timedelta(hours=2)})
+        # The calendar is in UTC: the short night's end is 04:00Z, an hour earlier than the first's.
+        r = self.server.request("GET", "/v1/plans/%s/workers/night-nurse/schedule.ics" % plan_id)
+        self.assertEqual(r.status, 200)
+        _, events = parse_ics(self, r.body)
+        self.assertEqual(len(events), len(workers["night-nurse"]["sleep_episodes"]) +
+                         len(expected_light_events(plan, workers["night-nurse"])))
+        self.assertEqual(ics_utc(nights[0]["end"]), "20260328T050000Z")
+        self.assertEqual(ics_utc(nights[1]["end"]), "20260329T040000Z")
+        # The JSON roster with the same zone and times without offsets gives the same request.
+        json_roster = {"timezone": "Europe/Berlin", "horizon": {"start": "2026-03-26T22:00:00",
+                                                                "end": "2026-03-30T06:00:00"},
+                       "workers": [{"id": "night-nurse", "shifts": [
+                           {"start": "2026-03-%02dT22:00:00" % d, "end": "2026-03-%02dT06:00:00" % (d + 1)}
+                           for d in (27, 28, 29)]}]}
+        check_schema(self, json_roster, "PlanRequest")
+        r = self.post_plan(json_roster)
+        json_id = r.json()["id"]
+        self.wait_for(json_id, {"succeeded"}, timeout=60)
+        json_plan = self.server.request("GET", "/v1/plans/%s/result" % json_id).json()
+        self.assertEqual(json_plan["window"], plan["window"])
+        self.assertEqual(json_plan["workers"][0]["shifts"], nights)
+
+    def test_csv_errors(self):
+        for query, parameter in (("?objective=best", "objective"), ("?timezone=Mars/Olympus", "timezone"),
+                                 ("?horizon_start=tomorrow", "horizon_start"),
+                                 ("?horizon_start=2026-03-02T08:00:00", "horizon_start"),  # no offset, no zone
+                                 (SMALL_CSV_QUERY.replace("2026-03-04", "2026-03-01"), "horizon_end"),
+                                 ("?horizon_end=2026-06-02T08:00:00%2B01:00", "horizon_end"),  # > 60 days
+                                 ("?step_minutes=5", "step_minutes")):
+            r = self.post_csv(query, SMALL_CSV)
+            doc = self.assert_problem(r, 400, parameter=parameter)
+            self.assertTrue(doc["type"].endswith("/invalid-parameter"), (query, doc))
+        for body, pointer in ((b"", "/csv"), (b"name,from,to\nw0,a,b\n", "/csv/header"),
+                              (b"worker,start,end\n", "/csv"),
+                              (b"worker,start,end\nw0,2026-03-02T23:00:00+01:00\n", "/csv/line/2"),
+                              (b"worker,start,end\n\n\nw0,soon,2026-03-03T07:00:00+01:00\n", "/csv/line/4/start"),
+                              (b"worker,start,end\nw 0,2026-03-02T23:00:00+01:00,2026-03-03T07:00:00+01:00\n",
+                               "/csv/line/2/worker"),
+                              (b"worker,start,end\nw0,2026-03-02T23:00:00,2026-03-03T07:00:00+01:00\n",
+                               "/csv/line/2/start"),  # no offset and no timezone
+                              (b"worker,start,end\nw0,2026-03-02T23:00:00+01:00,2026-03-03T07:00:00+01:00\n"
+                               b"w0,2026-03-03T06:00:00+01:00,2026-03-03T09:00:00+01:00\n", "/csv/line/3"),
+                              # Found by the plan's own validation and mapped back: after the horizon.
+                              (b"worker,start,end\nw0,2026-03-03T23:00:00+01:00,2026-03-04T09:00:00+01:00\n",
+                               "/csv/line/2/end")):
+            r = self.post_csv(SMALL_CSV_QUERY if b"2026-03-03T23" in body else "", body)
+            doc = self.assert_problem(r, 422, pointer=pointer)
+            self.assertTrue(all(e["pointer"].startswith("/csv") for e in doc["errors"]), doc)
+        # A Berlin roster naming a time the spring-forward night skips.
+        r = self.post_csv("?timezone=Europe/Berlin", b"worker,start,end\nw0,2026-03-29 02:30,2026-03-29 08:00\n")
+        self.assert_problem(r, 422, pointer="/csv/line/2/start")
+        # text/csv only where a roster goes; other charsets are refused.
+        for path, content_type, accept_post in (
+                ("/v1/simulations", "text/csv", "application/json"),
+                ("/v1/plans", "text/csv; charset=iso-8859-1", "application/json, text/csv"),
+                ("/v1/plans", "text/plain", "application/json, text/csv")):
+            r = self.server.request("POST", path, SMALL_CSV, {"Content-Type": content_type})
+            self.assert_problem(r, 415)
+            self.assertEqual(r.header("Accept-Post"), accept_post)
+        r = self.post_csv(SMALL_CSV_QUERY, SMALL_CSV, content_type="Text/CSV; charset=utf-8; header=present")
+        self.assertEqual(r.status, 202, r.body)
+        self.assertEqual(len(self.server.request("GET", "/v1/plans").json()["items"]), 1)  # only that one
+        # Expect: 100-continue is answered from the header alone.
+        for content_type, path, first in (("text/csv", "/v1/plans", b"HTTP/1.1 100 Continue"),
+                                          ("text/csv", "/v1/simulations", b"HTTP/1.1 415 ")):
+            head = ("POST %s HTTP/1.1\r\nHost: x\r\nContent-Type: %s\r\nContent-Length: 10\r\n"
+                    "Expect: 100-continue\r\n\r\n" % (path, content_type)).encode()
+            with socket.create_connection(("127.0.0.1", self.server.port), timeout=10) as s:
+                s.sendall(head)
+                self.assertTrue(s.recv(65536).startswith(first))
+        head = (b"POST /v1/simulations HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                b"Accept: text/html\r\nContent-Length: 10\r\nExpect: 100-continue\r\n\r\n")
+        with socket.create_connection(("127.0.0.1", self.server.port), timeout=10) as s:
+            s.sendall(head)
+            self.assertTrue(s.recv(65536).startswith(b"HTTP/1.1 406 "))
+
+
+class WorkerViewsApiKeysTest(ServerTest):
+    """CSV rosters, plots and calendars follow the API-key owner rules of the other /v1 routes."""
+
+    def setUp(self):
+        import tempfile
+        self.keys_dir = tempfile.mkdtemp(prefix="vigil-keys-")
+        keys_file = os.path.join(self.keys_dir, "keys")
+        with open(keys_file, "w") as f:
+            f.write("key-alice alice\nkey-bob bob\n")
+        self.server_args = ("--api-keys", keys_file)
+        super().setUp()
+
+    def tearDown(self):
+        super().tearDown()
+        import shutil
+        shutil.rmtree(self.keys_dir, ignore_errors=True)
+
+    def test_views_and_csv_need_the_owner(self):
+        alice, bob = {"Authorization": "Bearer key-alice"}, {"Authorization": "Bearer key-bob"}
+        r = self.server.request("POST", "/v1/plans" + SMALL_CSV_QUERY, SMALL_CSV,
+                                dict(alice, **{"Content-Type": "text/csv", "Idempotency-Key": "k"}))
+        self.assertEqual(r.status, 202, r.body)
+        plan_id = r.json()["id"]
+        # Bob's retry with the same key is his own plan (keys are per owner).
+        r = self.server.request("POST", "/v1/plans" + SMALL_CSV_QUERY, SMALL_CSV,
+                                dict(bob, **{"Content-Type": "text/csv", "Idempotency-Key": "k"}))
+        self.assertEqual(r.status, 202)
+        self.assertNotEqual(r.json()["id"], plan_id)
+        self.assert_problem(self.server.request("POST", "/v1/plans", SMALL_CSV, {"Content-Type": "text/csv"}), 401)
+        deadline = time.monotonic() + 30
+        while self.server.request("GET", "/v1/plans/%s?wait=1" % plan_id, headers=alice).json()["status"] != "succeeded":
+            self.assertLess(time.monotonic(), deadline)
+        for leaf in ("plot.svg", "schedule.ics"):
+            path = "/v1/plans/%s/workers/w0/%s" % (plan_id, leaf)
+            self.assertEqual(self.server.request("GET", path, headers=alice).status, 200)
+            self.assertTrue(self.assert_problem(self.server.request("GET", path, headers=bob), 404)["type"]
+                            .endswith("/plan-not-found"))
+            self.assert_problem(self.server.request("GET", path), 401)
+        r = self.server.request("POST", "/v1/simulations", SIMULATION, headers=dict(alice, Accept="image/svg+xml"))
+        self.assertEqual((r.status, r.header("Content-Type")), (200, "image/svg+xml"))
+
+
+class ShutdownTest(unittest.TestCase):
+    def test_sigterm_with_running_plan(self):
+        server = Server("--workers", "1")
+        try:
+            r = server.request("POST", "/v1/plans", BIG_PLAN)
+            self.assertEqual(r.status, 202)
+            plan_id = r.json()["id"]
+            server.request("POST", "/v1/plans", BIG_PLAN)  # and one queued
+            deadline = time.monotonic() + 10
+            while json.loads(server.request("GET", "/v1/plans/" + plan_id).body)["status"] != "running":
+                self.assertLess(time.monotonic(), deadline)
+                time.sleep(0.05)
+            # An open event stream and an idle keep-alive connection do not hold the shutdown up.
+            conn = server.connection()
+            conn.request("GET", "/v1/plans/%s/events" % plan_id)
+            resp = conn.getresponse()
+            self.assertEqual(resp.status, 200)
+            idle = server.connection()
+            idle.request("GET", "/healthz")
+            idle.getresponse().read()
+        finally:
+            code, seconds = server.stop(timeout=15)
+        self.assertEqual(code, 0, "\n".join(server.log()[-20:]))
+        self.assertLess(seconds, 10.0)
+        log = "\n".join(server.log())
+        self.assertIn("received SIGTERM", log)
+        conn.close()
+        idle.close()
+
+
+def main():
+    global BINARY
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--binary", required=True, help="the vigil executable")
+    args, rest = parser.parse_known_args()
+    BINARY = os.path.abspath(args.binary)
+    unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)
+
+
+if __name__ == "__main__":
+    main()

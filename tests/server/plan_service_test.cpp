@@ -1,0 +1,541 @@
+// The plan jobs behind POST /v1/plans (server/plan_service.h), through the real optimizer: queue,
+// thread pool, progress, cancellation, watches, listing, shutdown, and the store seam.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <future>
+#include <mutex>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "api/iso_time.h"
+#include "api/optimize.h"
+#include "api/problem.h"
+#include "server/plan_service.h"
+#include "server/plan_store.h"
+
+using nlohmann::json;
+using namespace std::chrono_literals;
+using vigil::server::CancelResult;
+using vigil::server::InMemoryPlanStore;
+using vigil::server::PlanRecord;
+using vigil::server::PlanService;
+using vigil::server::PlanServiceOptions;
+using vigil::server::PlanStatus;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr double kStart = 1772438400.0;  // 2026-03-02T08:00:00Z, the horizons' start
+
+std::string at_hours(double hours) { return vigil::api::format_iso_time(kStart + hours * 3600.0, 0); }
+
+json night_shift(int night) {  // 23:00 to 07:00 UTC, the first starting on March 2
+  return {{"start", at_hours(15.0 + 24.0 * night)}, {"end", at_hours(23.0 + 24.0 * night)}};
+}
+
+json worker(const std::string& id, int nights, double tau = 24.2) {
+  json shifts = json::array();
+  for (int d = 0; d < nights; ++d) shifts.push_back(night_shift(d));
+  return {{"id", id}, {"tau_hours", tau}, {"shifts", shifts}};
+}
+
+json plan_request(std::vector<json> workers, int days) {
+  return {{"horizon", {{"start", at_hours(0.0)}, {"end", at_hours(24.0 * days)}}}, {"workers", workers}};
+}
+
+// One worker, two night shifts over two days: about 0.1-0.3 s of optimization.
+json small_request(const std::string& id = "nurse-1") { return plan_request({worker(id, 2)}, 2); }
+// 30 days of night shifts: around a second, for cancelling and stopping while it runs.
+json long_request() { return plan_request({worker("long", 29)}, 30); }
+
+PlanServiceOptions options(int threads, std::size_t queue_limit = 64) {
+  PlanServiceOptions o;
+  o.threads = threads;
+  o.queue_limit = queue_limit;
+  o.progress_interval = 10ms;  // so that a running plan shows progress early, however fast it is
+  return o;
+}
+
+PlanRecord wait_until(const PlanService& service, const std::string& id,
+                      const std::function<bool(const PlanRecord&)>& done, std::chrono::milliseconds timeout = 20s) {
+  const auto deadline = Clock::now() + timeout;
+  for (;;) {
+    std::optional<PlanRecord> r = service.get(id);
+    REQUIRE(r);
+    if (done(*r)) return *r;
+    if (Clock::now() > deadline) FAIL("timed out waiting for plan " << id << " (status " << to_string(r->status) << ")");
+    std::this_thread::sleep_for(2ms);
+  }
+}
+
+PlanRecord wait_finished(const PlanService& service, const std::string& id) {
+  return wait_until(service, id, [](const PlanRecord& r) { return vigil::server::is_finished(r.status); });
+}
+
+bool iterating(const PlanRecord& r) {
+  return r.status == PlanStatus::kRunning && !r.workers.empty() && r.workers[0].iteration > 0;
+}
+
+// Next version of a record through watch(), or nullopt after `timeout`.
+std::optional<std::optional<PlanRecord>> next_version(PlanService& service, const std::string& id, std::uint64_t seen,
+                                                      std::chrono::milliseconds timeout = 10s) {
+  auto promise = std::make_shared<std::promise<std::optional<PlanRecord>>>();
+  auto future = promise->get_future();
+  auto handle = service.watch(id, seen, [promise](std::optional<PlanRecord> r) { promise->set_value(std::move(r)); });
+  if (future.wait_for(timeout) != std::future_status::ready) return std::nullopt;
+  return future.get();
+}
+
+json without_timings(json plan) {
+  for (json& w : plan["workers"]) w["optimizer"].erase("seconds");
+  return plan;
+}
+
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+}  // namespace
+
+TEST_CASE("plan service: status names and the status document", "[server][plans]") {
+  using vigil::server::parse_plan_status;
+  for (PlanStatus s : {PlanStatus::kQueued, PlanStatus::kRunning, PlanStatus::kSucceeded, PlanStatus::kFailed,
+                       PlanStatus::kCancelled})
+    CHECK(parse_plan_status(to_string(s)) == s);
+  CHECK_FALSE(parse_plan_status("done"));
+  CHECK_FALSE(parse_plan_status("Queued"));
+
+  PlanRecord r;
+  r.id = "0123456789abcdef0123456789abcdef";
+  r.status = PlanStatus::kRunning;
+  r.workers_total = 2;
+  r.workers_done = 1;
+  r.workers = {{"a", 12, -3.5, true}, {"b", 0, std::nullopt, false}};
+  r.created_at = 1772438400.25;  // 2026-03-02T08:00:00.25Z
+  r.started_at = 1772438401.0;
+  r.error = json{{"title", "ignored unless failed"}};
+  const json doc = vigil::server::status_document(r);
+  CHECK(doc == json{{"id", r.id},
+                    {"status", "running"},
+                    {"progress",
+                     {{"workers_done", 1},
+                      {"workers_total", 2},
+                      {"workers", {{{"id", "a"}, {"iteration", 12}, {"objective", -3.5}},
+                                   {{"id", "b"}, {"iteration", 0}, {"objective", nullptr}}}}}},
+                    {"created_at", "2026-03-02T08:00:00+00:00"},
+                    {"started_at", "2026-03-02T08:00:01+00:00"},
+                    {"finished_at", nullptr}});
+  r.status = PlanStatus::kFailed;
+  r.finished_at = 1772438402.0;
+  const json failed = vigil::server::status_document(r);
+  CHECK(failed["error"] == r.error);
+  CHECK(failed["finished_at"] == "2026-03-02T08:00:02+00:00");
+}
+
+TEST_CASE("plan service: a plan runs to success and its result is the optimize operation's", "[server][plans]") {
+  PlanService service(options(2));
+  REQUIRE(service.ready());
+  const json request = small_request();
+  const PlanRecord submitted = service.submit(request);
+  CHECK(submitted.status == PlanStatus::kQueued);
+  CHECK(submitted.id.size() == 32);
+  CHECK(submitted.id.find_first_not_of("0123456789abcdef") == std::string::npos);
+  CHECK(submitted.workers_total == 1);
+  REQUIRE(submitted.workers.size() == 1);
+  CHECK(submitted.workers[0].id == "nurse-1");
+  CHECK_FALSE(submitted.started_at);
+
+  const PlanRecord done = wait_finished(service, submitted.id);
+  REQUIRE(done.status == PlanStatus::kSucceeded);
+  CHECK(done.workers_done == 1);
+  CHECK(done.workers[0].done);
+  CHECK(done.workers[0].iteration > 0);
+  REQUIRE(done.workers[0].objective);
+  REQUIRE(done.started_at);
+  REQUIRE(done.finished_at);
+  CHECK(*done.started_at >= done.created_at);
+  CHECK(*done.finished_at >= *done.started_at);
+  CHECK_FALSE(done.error);
+  CHECK(done.version > submitted.version);
+
+  const std::optional<json> result = service.result(submitted.id);
+  REQUIRE(result);
+  const json direct = vigil::api::run_optimization(request);
+  CHECK(result->at("workers")[0]["summary"]["objective"].get<double>() ==
+        Approx(direct["workers"][0]["summary"]["objective"].get<double>()).margin(1e-9));
+  CHECK(without_timings(*result) == without_timings(direct));
+
+  const auto m = service.metrics();
+  CHECK(m.succeeded == 1);
+  CHECK(m.failed == 0);
+  CHECK(m.cancelled == 0);
+  CHECK(m.queue_depth == 0);
+  CHECK(m.running == 0);
+  CHECK(m.optimizer_seconds > 0.0);
+
+  // Ids are fresh random 128-bit values.
+  std::set<std::string> ids{submitted.id};
+  for (int i = 0; i < 3; ++i) ids.insert(service.submit(small_request()).id);
+  CHECK(ids.size() == 4);
+}
+
+TEST_CASE("plan service: an invalid request is refused with pointers and leaves no record", "[server][plans]") {
+  PlanService service(options(1));
+  json bad = small_request();
+  bad["workers"][0]["shifts"][1]["end"] = "2026-03-03T07:00:00";  // no offset
+  bad["objective"] = "speed";
+  try {
+    service.submit(bad);
+    FAIL("accepted an invalid request");
+  } catch (const vigil::api::InvalidRequest& e) {
+    CHECK(e.status() == 422);
+    std::set<std::string> pointers;
+    for (const auto& err : e.errors()) pointers.insert(err.pointer);
+    CHECK(pointers.count("/workers/0/shifts/1/end") == 1);
+    CHECK(pointers.count("/objective") == 1);
+  }
+  CHECK_THROWS_AS(service.submit(json::array()), vigil::api::InvalidRequest);
+  CHECK(service.list(std::nullopt, 100, "").items.empty());
+  CHECK(service.metrics().queue_depth == 0);
+}
+
+TEST_CASE("plan service: a full queue refuses plans, cancel of queued, running and finished plans",
+          "[server][plans]") {
+  PlanService service(options(1, 1));
+  const PlanRecord running = service.submit(long_request());
+  wait_until(service, running.id, iterating);
+  const PlanRecord queued = service.submit(small_request());
+  CHECK(service.metrics().queue_depth == 1);
+  CHECK(service.metrics().running == 1);
+  try {
+    service.submit(small_request());
+    FAIL("a full queue accepted a plan");
+  } catch (const vigil::server::QueueFull& e) {
+    CHECK(e.retry_after >= 1s);
+    CHECK(e.retry_after <= 3600s);
+  }
+  CHECK(service.list(std::nullopt, 100, "").items.size() == 2);  // the refused plan left nothing
+
+  // Queued: cancelled at once, never started.
+  PlanRecord r;
+  CHECK(service.cancel(queued.id, &r) == CancelResult::kCancelled);
+  CHECK(r.status == PlanStatus::kCancelled);
+  CHECK_FALSE(r.started_at);
+  CHECK(r.finished_at);
+  CHECK(service.get(queued.id)->status == PlanStatus::kCancelled);
+  CHECK_FALSE(service.result(queued.id));
+  CHECK(service.metrics().queue_depth == 0);
+
+  // Running: the optimizer stops between iterations, well within 200 ms.
+  const auto t0 = Clock::now();
+  CHECK(service.cancel(running.id, &r) == CancelResult::kCancelled);
+  const double latency_ms = ms_since(t0);
+  INFO("cancel latency " << latency_ms << " ms");
+  CHECK(r.status == PlanStatus::kCancelled);
+  CHECK(latency_ms < 200.0);
+  CHECK(r.finished_at);
+  CHECK(service.get(running.id)->status == PlanStatus::kCancelled);
+  CHECK_FALSE(service.result(running.id));
+  CHECK(service.metrics().running == 0);
+  CHECK(service.metrics().cancelled == 2);
+
+  // Finished and unknown plans.
+  CHECK(service.cancel(running.id, &r) == CancelResult::kAlreadyFinished);
+  CHECK(r.status == PlanStatus::kCancelled);
+  CHECK(service.cancel("ffffffffffffffffffffffffffffffff", &r) == CancelResult::kNotFound);
+
+  // The pool is free again: the next plan runs to the end, and a succeeded plan cannot be cancelled.
+  const PlanRecord next = service.submit(small_request());
+  CHECK(wait_finished(service, next.id).status == PlanStatus::kSucceeded);
+  CHECK(service.cancel(next.id, nullptr) == CancelResult::kAlreadyFinished);
+  CHECK(service.result(next.id));
+}
+
+TEST_CASE("plan service: watches fire on progress and completion, throttled, and never after their handle",
+          "[server][plans]") {
+  PlanServiceOptions o = options(1);
+  o.progress_interval = 50ms;
+  PlanService service(o);
+
+  SECTION("progress and completion") {
+    const auto t0 = Clock::now();
+    const PlanRecord submitted = service.submit(long_request());
+    std::vector<PlanRecord> seen{submitted};
+    while (!vigil::server::is_finished(seen.back().status)) {
+      auto next = next_version(service, submitted.id, seen.back().version);
+      REQUIRE(next);   // fired
+      REQUIRE(*next);  // the plan is known
+      CHECK((*next)->version > seen.back().version);
+      seen.push_back(**next);
+    }
+    const double elapsed_s = ms_since(t0) / 1000.0;
+    CHECK(seen.back().status == PlanStatus::kSucceeded);
+    int progress = 0;
+    for (const PlanRecord& r : seen)
+      if (r.status == PlanStatus::kRunning && r.workers_done == 0 && r.workers[0].iteration > 0) ++progress;
+    INFO(seen.size() << " versions seen in " << elapsed_s << " s, " << progress << " with progress");
+    CHECK(progress >= 3);
+    // At most one progress version per 50 ms, besides submitted, started and finished.
+    CHECK(seen.back().version <= static_cast<std::uint64_t>(elapsed_s / 0.05) + 4);
+    const double objective = *seen.back().workers[0].objective;
+    CHECK(std::isfinite(objective));
+
+    // Already newer: at once. Seen the final version of a finished plan: never.
+    auto old = next_version(service, submitted.id, 0, 2s);
+    REQUIRE(old);
+    REQUIRE(*old);
+    CHECK((*old)->status == PlanStatus::kSucceeded);
+    CHECK_FALSE(next_version(service, submitted.id, seen.back().version, 50ms));
+  }
+
+  SECTION("unknown plan") {
+    auto r = next_version(service, "00000000000000000000000000000000", 0, 2s);
+    REQUIRE(r);
+    CHECK_FALSE(*r);
+  }
+
+  SECTION("a destroyed handle never fires") {
+    // A plan kept queued behind a running one, so that its version stays put while watched.
+    const PlanRecord blocker = service.submit(long_request());
+    wait_until(service, blocker.id, iterating);
+    const PlanRecord submitted = service.submit(small_request());
+    std::atomic<int> calls{0};
+    {
+      auto handle = service.watch(submitted.id, submitted.version, [&](std::optional<PlanRecord>) { ++calls; });
+    }
+    // Racing destruction against delivery: the callback may run before reset() returns, never after.
+    std::atomic<int> late{0}, early{0};
+    for (int i = 0; i < 300; ++i) {
+      auto alive = std::make_shared<std::atomic<bool>>(true);
+      auto handle = service.watch(submitted.id, 0, [alive, &late, &early](std::optional<PlanRecord>) {
+        if (!alive->load()) ++late;
+        ++early;
+        std::this_thread::sleep_for(std::chrono::microseconds(50));
+        if (!alive->load()) ++late;
+      });
+      if (i % 2) std::this_thread::yield();
+      handle.reset();
+      alive->store(false);
+    }
+    CHECK(service.cancel(blocker.id, nullptr) == CancelResult::kCancelled);
+    CHECK(wait_finished(service, submitted.id).status == PlanStatus::kSucceeded);
+    std::this_thread::sleep_for(20ms);
+    CHECK(calls == 0);
+    CHECK(late == 0);
+    INFO(early << " of 300 racing watches fired before their handle was destroyed");
+    SUCCEED();
+  }
+}
+
+TEST_CASE("plan service: listing is newest first, filtered and paginated by cursor", "[server][plans]") {
+  PlanService service(options(1, 64));
+  const PlanRecord blocker = service.submit(long_request());
+  wait_until(service, blocker.id, iterating);
+  std::vector<std::string> ids{blocker.id};  // oldest first
+  for (int i = 0; i < 5; ++i) {
+    ids.push_back(service.submit(small_request(std::string("n").append(std::to_string(i)))).id);
+    std::this_thread::sleep_for(1ms);
+  }
+  CHECK(service.cancel(ids[2], nullptr) == CancelResult::kCancelled);
+  CHECK(service.cancel(ids[4], nullptr) == CancelResult::kCancelled);
+
+  // Pages of two, newest first, until next_cursor is absent.
+  std::vector<std::string> listed;
+  std::string cursor;
+  int pages = 0;
+  for (;;) {
+    const auto page = service.list(std::nullopt, 2, cursor);
+    ++pages;
+    CHECK(page.items.size() <= 2);
+    for (const PlanRecord& r : page.items) listed.push_back(r.id);
+    if (!page.next_cursor) break;
+    cursor = *page.next_cursor;
+    REQUIRE(pages < 10);
+  }
+  CHECK(pages == 3);
+  std::vector<std::string> newest_first(ids.rbegin(), ids.rend());
+  CHECK(listed == newest_first);
+
+  const auto cancelled = service.list(PlanStatus::kCancelled, 100, "");
+  REQUIRE(cancelled.items.size() == 2);
+  CHECK(cancelled.items[0].id == ids[4]);
+  CHECK(cancelled.items[1].id == ids[2]);
+  CHECK_FALSE(cancelled.next_cursor);
+  const auto queued = service.list(PlanStatus::kQueued, 1, "");
+  REQUIRE(queued.items.size() == 1);
+  CHECK(queued.items[0].id == ids[5]);
+  REQUIRE(queued.next_cursor);
+  const auto queued2 = service.list(PlanStatus::kQueued, 10, *queued.next_cursor);
+  REQUIRE(queued2.items.size() == 2);
+  CHECK(queued2.items[0].id == ids[3]);
+  CHECK(queued2.items[1].id == ids[1]);
+  CHECK(service.list(PlanStatus::kRunning, 10, "").items.size() == 1);
+  CHECK(service.list(PlanStatus::kSucceeded, 10, "").items.empty());
+
+  CHECK_THROWS_AS(service.list(std::nullopt, 2, "not-a-cursor"), std::invalid_argument);
+  CHECK_THROWS_AS(service.list(std::nullopt, 2, std::string(48, 'g')), std::invalid_argument);
+  CHECK_THROWS_AS(service.list(std::nullopt, 2, cursor + "0"), std::invalid_argument);
+  service.stop(2s);
+}
+
+TEST_CASE("plan service: the workers of one roster are planned in parallel", "[server][plans]") {
+  PlanServiceOptions o = options(2);
+  o.progress_interval = 5ms;
+  PlanService service(o);
+  const json request = plan_request({worker("a", 10), worker("b", 10, 24.4)}, 11);
+  const PlanRecord submitted = service.submit(request);
+  bool both_iterating = false;
+  for (PlanRecord r = submitted; !vigil::server::is_finished(r.status);) {
+    auto next = next_version(service, submitted.id, r.version);
+    REQUIRE(next);
+    REQUIRE(*next);
+    r = **next;
+    if (r.status == PlanStatus::kRunning && r.workers[0].iteration > 0 && !r.workers[0].done &&
+        r.workers[1].iteration > 0 && !r.workers[1].done)
+      both_iterating = true;
+  }
+  CHECK(both_iterating);
+  const PlanRecord done = *service.get(submitted.id);
+  REQUIRE(done.status == PlanStatus::kSucceeded);
+  CHECK(done.workers_done == 2);
+  const std::optional<json> result = service.result(submitted.id);
+  REQUIRE(result);
+  REQUIRE(result->at("workers").size() == 2);
+  CHECK(result->at("workers")[0]["id"] == "a");
+  CHECK(result->at("workers")[1]["id"] == "b");
+  CHECK(without_timings(*result) == without_timings(vigil::api::run_optimization(request)));
+}
+
+TEST_CASE("plan service: stop() cancels everything promptly and refuses new plans", "[server][plans]") {
+  std::unique_ptr<PlanService::Watch> outliving;  // destroyed after the service
+  PlanService service(options(1));
+  const PlanRecord running = service.submit(long_request());
+  const PlanRecord queued = service.submit(small_request());
+  wait_until(service, running.id, iterating);
+  outliving = service.watch(queued.id, 1000, [](std::optional<PlanRecord>) {});
+
+  const auto t0 = Clock::now();
+  service.stop(10s);
+  const double stop_ms = ms_since(t0);
+  INFO("stop took " << stop_ms << " ms");
+  CHECK(stop_ms < 500.0);
+  CHECK_FALSE(service.ready());
+  CHECK(service.get(running.id)->status == PlanStatus::kCancelled);
+  CHECK(service.get(queued.id)->status == PlanStatus::kCancelled);
+  CHECK(service.metrics().running == 0);
+  CHECK(service.metrics().queue_depth == 0);
+  CHECK(service.metrics().cancelled == 2);
+  CHECK_THROWS_AS(service.submit(small_request()), vigil::server::ServiceUnavailable);
+  try {
+    service.submit(small_request());
+  } catch (const vigil::api::ProblemError& e) {
+    CHECK(e.status() == 503);
+  }
+  service.stop();  // idempotent
+  // Watches still answer after stop().
+  auto final_record = next_version(service, running.id, 0, 2s);
+  REQUIRE(final_record);
+  REQUIRE(*final_record);
+  CHECK((*final_record)->status == PlanStatus::kCancelled);
+}
+
+namespace {
+
+// A store that claims to survive restarts: what issue 5's SQLite store will be.
+struct DurableMemoryStore : InMemoryPlanStore {
+  bool durable() const override { return true; }
+};
+
+}  // namespace
+
+TEST_CASE("plan service: on a durable store, interrupted plans stay queued and a new service plans them",
+          "[server][plans]") {
+  auto store = std::make_shared<DurableMemoryStore>();
+  PlanServiceOptions o = options(1);
+  o.store = store;
+  o.progress_interval = 5ms;
+  std::string interrupted, waiting;
+  {
+    PlanService first(o);
+    interrupted = first.submit(small_request("first")).id;
+    waiting = first.submit(small_request("second")).id;
+    wait_until(first, interrupted, iterating);
+    first.stop(5s);
+    CHECK(first.get(interrupted)->status == PlanStatus::kQueued);
+    CHECK(first.get(waiting)->status == PlanStatus::kQueued);
+    CHECK_FALSE(first.get(interrupted)->started_at);
+    CHECK(first.get(interrupted)->workers[0].iteration == 0);
+  }
+  CHECK(store->unfinished().size() == 2);
+  PlanService second(o);
+  CHECK(wait_finished(second, interrupted).status == PlanStatus::kSucceeded);
+  CHECK(wait_finished(second, waiting).status == PlanStatus::kSucceeded);
+  CHECK(second.result(interrupted)->at("workers")[0]["id"] == "first");
+  CHECK(store->unfinished().empty());
+}
+
+TEST_CASE("plan store: retention evicts the earliest finished plans, cursors round-trip", "[server][plans]") {
+  using vigil::server::decode_cursor;
+  using vigil::server::encode_cursor;
+  InMemoryPlanStore store(2);
+  std::vector<PlanRecord> records;
+  for (int i = 0; i < 4; ++i) {
+    PlanRecord r;
+    r.id = std::string(31, '0') + std::to_string(i);
+    r.created_at = 1000.0 + i;
+    r.version = 1;
+    store.insert(r, json::object());
+    records.push_back(r);
+  }
+  CHECK(store.size() == 4);
+  for (int i : {2, 0, 1}) {
+    PlanRecord r = records[i];
+    r.status = PlanStatus::kSucceeded;
+    r.version = 2;
+    store.finish(r, json{{"plan", i}});
+  }
+  // Finished in the order 2, 0, 1 with room for two: plan 2 went; plan 3, unfinished, stays.
+  CHECK(store.size() == 3);
+  CHECK_FALSE(store.get(records[2].id));
+  CHECK(store.result(records[0].id) == json{{"plan", 0}});
+  CHECK(store.get(records[3].id)->status == PlanStatus::kQueued);
+  CHECK(store.list(std::nullopt, 10, std::nullopt).items.size() == 3);
+
+  const vigil::server::PlanKey key = vigil::server::plan_key(records[1]);
+  CHECK(key.created_us == 1001000000);
+  const std::string cursor = encode_cursor(key);
+  CHECK(cursor.size() == 48);
+  CHECK(decode_cursor(cursor) == key);
+  CHECK_THROWS_AS(decode_cursor(""), std::invalid_argument);
+  CHECK_THROWS_AS(decode_cursor(cursor.substr(1)), std::invalid_argument);
+  std::string upper = cursor;
+  upper[47] = 'A';
+  CHECK_THROWS_AS(decode_cursor(upper), std::invalid_argument);
+  CHECK_THROWS_AS(decode_cursor("f" + cursor.substr(1)), std::invalid_argument);  // > INT64_MAX
+}
+
+TEST_CASE("optimize in steps: prepare, plan each worker, assemble, an abandoned run throws", "[server][plans][optimize]") {
+  using vigil::api::assemble_plan;
+  using vigil::api::plan_worker;
+  using vigil::api::prepare_optimization;
+  const vigil::api::PreparedPlan prepared = prepare_optimization(small_request("solo"));
+  REQUIRE(prepared.worker_count() == 1);
+  CHECK(prepared.worker_id(0) == "solo");
+  CHECK_THROWS_AS(plan_worker(prepared, 1), std::out_of_range);
+  CHECK_THROWS_AS(assemble_plan(prepared, {}), std::invalid_argument);
+  CHECK_THROWS_AS(prepare_optimization(json{{"workers", json::array()}}), vigil::api::InvalidRequest);
+
+  std::atomic<bool> cancel{true};
+  vigil::api::WorkerHooks hooks;
+  hooks.cancel = &cancel;
+  hooks.abandon_on_cancel = true;
+  CHECK_THROWS_AS(plan_worker(prepared, 0, &hooks), vigil::api::PlanCancelled);
+  // Without abandon_on_cancel a cancelled run still returns a complete plan, saying so.
+  hooks.abandon_on_cancel = false;
+  const json cancelled = plan_worker(prepared, 0, &hooks);
+  CHECK(cancelled["optimizer"]["termination"] == "cancelled");
+  CHECK(cancelled["light"].size() >= 1);
+}
