@@ -3,7 +3,7 @@
 and running, restart on the same data dir, and every accepted plan succeeds exactly once; a data dir
 that cannot be written and a corrupt database fail at start-up with a clear message.
 
-    python3 tests/http_faults_test.py --binary build/vigil [-v] [unittest args...]
+    python3 tests/integration/http_faults_test.py --binary build/vigil [-v] [unittest args...]
 """
 
 import argparse
@@ -11,7 +11,6 @@ import sqlite3
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -19,6 +18,7 @@ import unittest
 
 import http_integration_test as it
 from http_integration_test import Server, check_schema, plan_request
+from vigil_server import serve_until_exit  # on the path that http_integration_test sets
 
 SMALL_PLAN = plan_request(days=2, workers=1, nights=1)
 # A few seconds on one thread: caught running or queued when the server is killed.
@@ -32,19 +32,9 @@ def get_json(server, path, expect=200):
     return r.json()
 
 
-def kill9(server):
-    server.proc.kill()  # SIGKILL: no shutdown code runs
-    server.proc.wait(10)
-    server.reader.join(5)
-    server.proc.stderr.close()
-
-
-def start_failure(args, env=None, timeout=15):
-    """Runs `vigil serve ARGS`, which must exit by itself; returns (exit code, stderr)."""
-    p = subprocess.run([it.BINARY, "serve", "--port", "0", *args], stdin=subprocess.DEVNULL,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, errors="replace",
-                       timeout=timeout, env=env)
-    return p.returncode, p.stderr
+def start_failure(flags, env=None):
+    """Runs `vigil serve FLAGS`, which must exit by itself; returns (exit code, log)."""
+    return serve_until_exit(it.BINARY, *flags, env=env)
 
 
 class TempDirTest(unittest.TestCase):
@@ -100,7 +90,7 @@ class CrashRecoveryTest(TempDirTest):
             self.assertEqual(statuses[ids[1]], "running")
             self.assertIn("queued", statuses.values())
         finally:
-            kill9(server)
+            server.kill()
 
         # What the killed server had committed: every accepted plan, in WAL mode, schema version 1.
         con = sqlite3.connect(os.path.join(self.data_dir, "plans.sqlite3"))
@@ -158,7 +148,7 @@ class CrashRecoveryTest(TempDirTest):
             self.assertEqual(r.status, 202, r.body)
             plan_id = r.json()["id"]
         finally:
-            kill9(server)
+            server.kill()
         server = Server("--data-dir", self.data_dir, "--workers", "1")
         try:
             again = server.request("POST", "/v1/plans", MEDIUM_PLAN, headers=key)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Hostile input against the real `vigil serve` (issue 7, item 2): malformed and truncated JSON,
+"""Hostile input against the real `vigil serve`: malformed and truncated JSON,
 wrong types, NaN/Infinity/1e308, bad durations and rosters, oversized and deeply nested documents,
 a 100 MB body, invalid UTF-8, bad content types, huge headers, a slow client, path tricks, bad query
 parameters, broken HTTP framing (chunked, Transfer-Encoding, pipelining, HTTP/1.0, closed
@@ -10,9 +10,10 @@ suite checks /healthz and that a concurrent well-behaved client (a thread postin
 asserting 200s) has been served since the case began. At the end the server must not have logged a
 500 and must exit 0 on SIGTERM.
 
-    python3 tests/http_hostile_test.py --binary build/vigil [-v] [unittest args...]
+    python3 tests/integration/http_hostile_test.py --binary build/vigil [-v] [unittest args...]
 
-Reuses the Server class and the openapi.yaml schema checks of http_integration_test.py.
+Starts the server with tests/support/vigil_server.py (through http_integration_test.Server) and
+reuses the openapi.yaml schema checks of http_integration_test.py.
 """
 
 import argparse

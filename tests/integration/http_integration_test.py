@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
-"""Integration tests of `vigil serve`: each test starts the real server on a free port (--port 0,
-the port read from its log), talks HTTP/1.1 to it over loopback with http.client (and raw sockets
-where http.client cannot say what is needed: Expect: 100-continue, slow clients, broken HTTP), and
-validates the responses against the schemas of openapi.yaml. Each server is stopped with SIGTERM
-and must exit 0.
+"""Integration tests of `vigil serve`: each test starts the real server on a free port with the
+shared launcher (tests/support/vigil_server.py), talks HTTP/1.1 to it over loopback with
+http.client (and raw sockets where http.client cannot say what is needed: Expect: 100-continue,
+slow clients, broken HTTP), and validates the responses against the schemas of openapi.yaml. Each
+server is stopped with SIGTERM and must exit 0.
 
-    python3 tests/http_integration_test.py --binary build/vigil [-v] [unittest args...]
+    python3 tests/integration/http_integration_test.py --binary build/vigil [-v] [unittest args...]
 
 Needs PyYAML and jsonschema (Debian: python3-yaml, python3-jsonschema).
 """
@@ -16,9 +16,7 @@ import http.client
 import json
 import os
 import re
-import signal
 import socket
-import subprocess
 import sys
 import threading
 import time
@@ -29,6 +27,8 @@ import yaml
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, os.path.join(ROOT, "tests", "support"))
+from vigil_server import VigilServer, serve_until_exit  # noqa: E402
 BINARY = None  # set from --binary
 OPENAPI_PATH = os.path.join(ROOT, "openapi.yaml")
 with open(OPENAPI_PATH, "rb") as f:
@@ -85,106 +85,11 @@ SIMULATION = {
 }
 
 
-class Response:
-    def __init__(self, status, headers, body):
-        self.status = status
-        self.headers = headers  # http.client.HTTPMessage (case-insensitive)
-        self.body = body
+class Server(VigilServer):
+    """The launcher on the binary given by --binary."""
 
-    def json(self):
-        return json.loads(self.body.decode("utf-8"))
-
-    def header(self, name):
-        return self.headers.get(name)
-
-
-class Server:
-    """`vigil serve --port 0 ARGS` with its log collected; stop() sends SIGTERM. Without --data-dir
-    in ARGS the server keeps its plans in memory (--memory), so that every test starts empty."""
-
-    def __init__(self, *args, env=None):
-        if "--data-dir" not in args and "--memory" not in args:
-            args = ("--memory", *args)
-        self.args = [BINARY, "serve", "--port", "0", *args]
-        self.proc = subprocess.Popen(self.args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.PIPE, text=True, errors="replace", env=env)
-        self.lines = []
-        self.lines_lock = threading.Lock()
-        self.port = None
-        ready = threading.Event()
-
-        def pump():
-            for line in self.proc.stderr:
-                with self.lines_lock:
-                    self.lines.append(line.rstrip("\n"))
-                m = re.search(r"listening on http://127\.0\.0\.1:(\d+)", line)
-                if m and self.port is None:
-                    self.port = int(m.group(1))
-                    ready.set()
-            ready.set()
-
-        self.reader = threading.Thread(target=pump, daemon=True)
-        self.reader.start()
-        if not ready.wait(15) or self.port is None:
-            self.proc.kill()
-            raise RuntimeError("vigil serve did not report its port; log:\n" + "\n".join(self.lines))
-
-    def log(self):
-        with self.lines_lock:
-            return list(self.lines)
-
-    def connection(self, timeout=30):
-        return http.client.HTTPConnection("127.0.0.1", self.port, timeout=timeout)
-
-    def request(self, method, path, body=None, headers=None, conn=None, timeout=30):
-        headers = dict(headers or {})
-        if isinstance(body, (dict, list)):
-            body = json.dumps(body).encode()
-            headers.setdefault("Content-Type", "application/json")
-        own = conn is None
-        conn = conn or self.connection(timeout)
-        try:
-            conn.request(method, path, body=body, headers=headers)
-            r = conn.getresponse()
-            return Response(r.status, r.headers, r.read())
-        finally:
-            if own:
-                conn.close()
-
-    def raw(self, data, timeout=5, read_until_close=True):
-        """Sends raw bytes; returns everything read until the server closes (or the timeout)."""
-        with socket.create_connection(("127.0.0.1", self.port), timeout=timeout) as s:
-            s.sendall(data)
-            out = b""
-            try:
-                while True:
-                    chunk = s.recv(65536)
-                    if not chunk:
-                        break
-                    out += chunk
-                    if not read_until_close and b"\r\n\r\n" in out:
-                        break
-            except socket.timeout:
-                pass
-            return out
-
-    def stop(self, timeout=10):
-        """SIGTERM; returns (exit code, seconds taken)."""
-        if self.proc.poll() is not None:
-            self.reader.join(5)
-            self.proc.stderr.close()
-            return self.proc.returncode, 0.0
-        t0 = time.monotonic()
-        self.proc.send_signal(signal.SIGTERM)
-        try:
-            code = self.proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-            code = None
-        self.reader.join(5)
-        self.proc.stderr.close()
-        return code, time.monotonic() - t0
+    def __init__(self, *flags, env=None):
+        super().__init__(BINARY, *flags, env=env)
 
 
 class ServerTest(unittest.TestCase):
@@ -264,6 +169,7 @@ class OperationsTest(ServerTest):
         self.assertEqual(r.body, OPENAPI_BYTES)
 
     def test_metrics(self):
+        # With the launcher's readiness check, /healthz has been asked twice.
         self.server.request("GET", "/healthz")
         self.server.request("GET", "/nowhere")
         plan_id = self.submit(SMALL_PLAN)
@@ -273,7 +179,7 @@ class OperationsTest(ServerTest):
         self.assertTrue(r.header("Content-Type").startswith("text/plain; version=0.0.4"))
         text = r.body.decode()
         for line in [
-            'vigil_http_requests_total{route="/healthz",method="GET",code="200"} 1',
+            'vigil_http_requests_total{route="/healthz",method="GET",code="200"} 2',
             'vigil_http_requests_total{route="unmatched",method="GET",code="404"} 1',
             'vigil_http_requests_total{route="/v1/plans",method="POST",code="202"} 1',
             'vigil_plans_finished_total{outcome="succeeded"} 1',
@@ -282,7 +188,7 @@ class OperationsTest(ServerTest):
             "vigil_plans_running 0",
         ]:
             self.assertIn(line, text)
-        self.assertRegex(text, r'vigil_http_request_duration_seconds_bucket\{route="/healthz",le="\+Inf"\} 1\n')
+        self.assertRegex(text, r'vigil_http_request_duration_seconds_bucket\{route="/healthz",le="\+Inf"\} 2\n')
         self.assertRegex(text, r'vigil_http_request_duration_seconds_count\{route="/v1/plans/\{id\}"\} \d+')
         self.assertRegex(text, r"# TYPE vigil_http_request_duration_seconds histogram")
         self.assertRegex(text, r"vigil_http_connections \d+")
@@ -884,16 +790,12 @@ class ApiKeysTest(ServerTest):
         for content, message in (("", "no keys"), ("k1 a\nk1 b\n", "duplicate")):
             with open(self.keys_file, "w") as f:
                 f.write(content)
-            p = subprocess.run([BINARY, "serve", "--memory", "--port", "0", "--api-keys", self.keys_file],
-                               stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                               text=True, timeout=15)
-            self.assertNotEqual(p.returncode, 0)
-            self.assertIn(message, p.stderr)
-        p = subprocess.run([BINARY, "serve", "--memory", "--port", "0", "--api-keys", self.keys_file + ".missing"],
-                           stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                           text=True, timeout=15)
-        self.assertNotEqual(p.returncode, 0)
-        self.assertIn("cannot read the API keys file", p.stderr)
+            code, log = serve_until_exit(BINARY, "--memory", "--api-keys", self.keys_file)
+            self.assertNotEqual(code, 0)
+            self.assertIn(message, log)
+        code, log = serve_until_exit(BINARY, "--memory", "--api-keys", self.keys_file + ".missing")
+        self.assertNotEqual(code, 0)
+        self.assertIn("cannot read the API keys file", log)
 
 
 # ---- documents: every emitted field described, calendars, SVG ---------------------------------

@@ -8,7 +8,7 @@ nothing but the Python standard library. Each case loads the page, works it as a
 shows against the API's documents fetched independently with http.client: the plot, the schedule
 tables, the progress, the error report and the downloaded files.
 
-    python3 tests/web_ui_test.py --binary build/vigil [-v] [unittest args...]
+    python3 tests/integration/web_ui_test.py --binary build/vigil [-v] [unittest args...]
 
 Exits 77 (CTest: skipped) when no Chromium is installed or it cannot start at all; with
 VIGIL_REQUIRE_WEB_UI_TEST=1 that is a failure instead. VIGIL_CHROMIUM names another binary.
@@ -44,12 +44,11 @@ SKIP = 77
 
 
 class Server(it.Server):
-    """The integration tests' `vigil serve --port 0 --memory --workers 2 ARGS` (port read from its
-    log, stopped by SIGTERM), with the page's URL and a plain (status, headers, body) request."""
+    """The shared launcher's `vigil serve --port 0 --memory --workers 2 ARGS`, with a plain
+    (status, headers, body) request."""
 
     def __init__(self, *args):
         super().__init__("--memory", "--workers", "2", *args)
-        self.url = "http://127.0.0.1:%d" % self.port
 
     def request(self, method, path, body=None, headers=None):
         conn = http.client.HTTPConnection("127.0.0.1", self.port, timeout=30)
@@ -374,7 +373,7 @@ class WebUiTest(unittest.TestCase):
         self.page.close()
         shutil.rmtree(self.downloads, ignore_errors=True)
         code = self.server.stop()
-        self.assertEqual(code, 0, "vigil serve must exit 0 on SIGTERM; log:\n" + "\n".join(self.server.lines[-20:]))
+        self.assertEqual(code, 0, "vigil serve must exit 0 on SIGTERM; log:\n" + "\n".join(self.server.log()[-20:]))
 
     # helpers
     def api(self, path):
@@ -659,7 +658,7 @@ class ApiKeyTest(WebUiTest):
         ics, svg = self.check_worker(plan_id, plan, plan["workers"][0])
         self.check_downloads(plan_id, plan_bytes, plan["workers"][0], ics, svg)
         # Every request the page made to /v1 carried the key (the log names 401s only before it).
-        statuses = [re.search(r"status=(\d+)", l).group(1) for l in self.server.lines
+        statuses = [re.search(r"status=(\d+)", l).group(1) for l in self.server.log()
                     if "path=/v1/" in l and "status=" in l]
         # Ours without a key, then the page's without a key and with the wrong one.
         self.assertEqual(statuses[:3], ["401", "401", "401"])
