@@ -7,9 +7,10 @@ scripts/load-test all use VigilServer.
 
 Start: `vigil serve --host HOST --port PORT FLAGS` with the given environment; the port is read from
 the log's "listening on http://HOST:PORT" line, and the server counts as started once /healthz
-answers 200 (exactly one such request, so a metrics test can count it). Without --data-dir or
---memory among the flags the server gets --memory, so that it starts empty and leaves nothing on
-disk. Its standard error (the log) is collected line by line; log() returns the lines so far.
+answers 200 (so the metrics show one GET /healthz before the caller's first request). Without
+--data-dir or --memory among the flags the server gets --memory, so that it starts empty and leaves
+nothing on disk. Its standard error (the log) is collected line by line; log() returns the lines so
+far. serve_until_exit() runs a server that is expected to fail at start-up, with its flags as given.
 """
 
 import http.client
@@ -173,8 +174,12 @@ class VigilServer:
         self.proc.stderr.close()
 
     def _abandon(self, what):
-        if self.proc.poll() is None:
+        try:
+            exited = self.proc.wait(1)  # a server that failed to start may be exiting by itself
+        except subprocess.TimeoutExpired:
+            exited = None
             os.kill(self.proc.pid, signal.SIGKILL)
-        self.proc.wait()
+            self.proc.wait()
         self._finish_log()
-        raise RuntimeError("vigil serve %s; log:\n%s" % (what, "\n".join(self.log())))
+        how = "killed" if exited is None else "exited with status %d" % exited
+        raise RuntimeError("vigil serve %s (%s); log:\n%s" % (what, how, "\n".join(self.log())))
