@@ -8,7 +8,6 @@ that cannot be written and a corrupt database fail at start-up with a clear mess
 
 import argparse
 import sqlite3
-import json
 import os
 import shutil
 import sys

@@ -12,7 +12,6 @@ Needs PyYAML and jsonschema (Debian: python3-yaml, python3-jsonschema).
 
 import argparse
 import datetime as dt
-import http.client
 import json
 import os
 import re
