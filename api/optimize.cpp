@@ -7,19 +7,19 @@
 
 #include "api/plan_request.h"
 #include "api/plan_response.h"
-#include "api/problem.h"
-#include "api/simulate.h"
+#include "api/plan_simulation.h"
 
 namespace vigil::api {
 
 namespace {
 
-// The model step of `vigil simulate` (SimulationOptions' default): plans are evaluated as it runs them.
+// The model step of the simulate operation (SimulationOptions' default): plans are evaluated as it
+// runs them.
 constexpr double kModelStepHours = 1.0 / 60.0;
 
 // The plan is written to the second, so its switches must lie on whole seconds to be read back
 // unchanged (the optimizer's final pass already puts them there; this makes it exact in the
-// representation the simulate request's parser produces, k / 3600).
+// representation a request's times are read into, k / 3600 h).
 PlanSchedule on_whole_seconds(PlanSchedule schedule) {
   std::vector<PlannedEpisode> kept;
   for (PlannedEpisode e : schedule.episodes) {
@@ -64,13 +64,8 @@ WorkerPlan compute_worker_plan(const PlanRequest& request, int index, const Work
   out.periodic_guess = evaluated(problem, periodic_guess_schedule(problem, kModelStepHours), output_step);
   out.cns = evaluated(problem, cns_schedule(problem, kModelStepHours), output_step);
   abandon_if_cancelled();
-
-  // The trace is whatever `vigil simulate` answers for the plan, by the same code path.
-  try {
-    out.simulation = run_simulation(plan_simulation_request(request, worker, out.plan.schedule));
-  } catch (const InvalidRequest& e) {
-    throw std::logic_error("the plan of worker \"" + worker.id + "\" is not a valid simulate request: " + e.what());
-  }
+  out.plan_trace = simulate_schedule(request, worker, out.plan.schedule);
+  out.spontaneous_trace = simulate_schedule(request, worker, out.spontaneous.schedule);
   return out;
 }
 

@@ -1,6 +1,7 @@
 // The optimize operation end to end: JSON plan request -> validated PlanProblems -> core optimizer
-// and baselines -> the plan's trace through the simulate operation -> JSON plan response. Shared by
-// the CLI and the HTTP service's plan jobs (which need the progress and cancel hooks).
+// and baselines -> the traces, core simulations of the typed schedules (plan_simulation.h) -> JSON
+// plan response. Shared by the CLI and the HTTP service's plan jobs (which need the progress and
+// cancel hooks).
 //
 // The operation comes in three steps so that a service can plan the workers of one roster in
 // parallel: prepare_optimization (validation, once), plan_worker (one per worker, independent of

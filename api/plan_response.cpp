@@ -2,13 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
+#include <initializer_list>
+#include <optional>
 #include <string>
 #include <string_view>
 
-#include "api/iso_time.h"
-#include "api/model_name.h"
-#include "api/simulate.h"
 #include "api/simulation_response.h"
 
 namespace vigil::api {
@@ -19,14 +17,6 @@ using nlohmann::json;
 
 std::string iso(const PlanRequest& request, double hours_since_window_start) {
   return request.clock.format(request.window_start_unix + hours_since_window_start * 3600.0);
-}
-
-// "HH:MM" of a clock time in hours (parse_clock_time's inverse; 24:00 stays 24:00).
-std::string clock_text(double hours) {
-  const int minutes = static_cast<int>(std::lround(std::clamp(hours, 0.0, 24.0) * 60.0));
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%02d:%02d", minutes / 60, minutes % 60);
-  return buf;
 }
 
 json render_intervals(const PlanRequest& request, const std::vector<Interval>& intervals) {
@@ -79,14 +69,19 @@ json render_baseline(const PlanRequest& request, const EvaluatedSchedule& b) {
           {"sleep_episodes", render_plan_episodes(request, b.schedule.episodes)}};
 }
 
-// The trace `vigil simulate` gives for a baseline's light and sleep (written to the second), cut to
-// what a comparison needs: its alertness, sleep and the predicted VAS / SSS.
-json baseline_trace(const PlanRequest& request, const PlanWorker& worker, const PlanSchedule& schedule) {
-  const json sim = run_simulation(plan_simulation_request(request, worker, schedule));
-  const json& full = sim.at("trace");
-  json trace = {{"start", sim.at("start")}, {"end", sim.at("end")}, {"step_minutes", sim.at("step_minutes")}};
-  for (const char* key : {"alertness", "asleep", "vas", "sss"})
+// A schedule's simulation as the simulate operation writes it.
+json rendered(const ScheduleTrace& t) { return render_simulation_response(t.simulation, t.result, std::nullopt); }
+
+// The response's "trace" member from a simulation response: its trace with its start, end and
+// step_minutes; with `keys`, only those quantities of the trace.
+json trace_member(const json& simulation, std::initializer_list<const char*> keys = {}) {
+  const json& full = simulation.at("trace");
+  json trace = keys.size() == 0 ? full : json::object();
+  for (const char* key : keys)
     if (full.contains(key)) trace[key] = full.at(key);
+  trace["start"] = simulation.at("start");
+  trace["end"] = simulation.at("end");
+  trace["step_minutes"] = simulation.at("step_minutes");
   return trace;
 }
 
@@ -133,11 +128,8 @@ constexpr const char* kPlanPredictionsNote =
 }  // namespace
 
 json render_worker_plan(const PlanRequest& request, const PlanWorker& worker, const WorkerPlan& plan) {
-  const json& sim = plan.simulation;
-  json trace = sim.at("trace");
-  trace["start"] = sim.at("start");
-  trace["end"] = sim.at("end");
-  trace["step_minutes"] = sim.at("step_minutes");
+  const json sim = rendered(plan.plan_trace);
+  const json trace = trace_member(sim);
 
   const double objective = plan.plan.metrics.objective;
   json warnings = sim.contains("warnings") ? sim["warnings"] : json::array();
@@ -174,7 +166,8 @@ json render_worker_plan(const PlanRequest& request, const PlanWorker& worker, co
   const double step_hours = request.output_step_hours();
   add_predicted_scales(out["summary"], worker, trace, step_hours);
   json& baseline = out["baselines"]["spontaneous"];
-  baseline["trace"] = baseline_trace(request, worker, plan.spontaneous.schedule);
+  // Cut to what a comparison needs: alertness, sleep and the predicted VAS / SSS.
+  baseline["trace"] = trace_member(rendered(plan.spontaneous_trace), {"alertness", "asleep", "vas", "sss"});
   add_predicted_scales(baseline["summary"], worker, baseline["trace"], step_hours);
   out["predictions_note"] = kPlanPredictionsNote;
   if (!warnings.empty()) out["warnings"] = warnings;
@@ -182,17 +175,9 @@ json render_worker_plan(const PlanRequest& request, const PlanWorker& worker, co
 }
 
 json render_plan_light(const PlanRequest& request, const PlanWorker& worker, const PlanSchedule& schedule) {
-  const std::vector<LightCell>& cells = worker.problem.light;
   json out = json::array();
-  std::size_t i = 0;
-  while (i < cells.size() && i < schedule.lux.size()) {
-    std::size_t j = i + 1;
-    while (j < cells.size() && j < schedule.lux.size() && schedule.lux[j] == schedule.lux[i]) ++j;
-    out.push_back({{"start", iso(request, cells[i].start)},
-                   {"end", iso(request, cells[j - 1].end)},
-                   {"lux", schedule.lux[i]}});
-    i = j;
-  }
+  for (const LightSegment& l : plan_light_segments(worker.problem, schedule))
+    out.push_back({{"start", iso(request, l.start)}, {"end", iso(request, l.end)}, {"lux", l.lux}});
   return out;
 }
 
@@ -206,27 +191,6 @@ json render_plan_episodes(const PlanRequest& request, const std::vector<PlannedE
                    {"wake_cause", cause_name(e.wake_cause)},
                    {"onset_drive_mV", rounded_output(e.onset_drive)},
                    {"wake_drive_mV", rounded_output(e.wake_drive)}});
-  return out;
-}
-
-json plan_simulation_request(const PlanRequest& request, const PlanWorker& worker, const PlanSchedule& schedule) {
-  const PlanProblem& p = worker.problem;
-  const json shifts = render_intervals(request, p.shifts);
-  // The plan's own episodes: simulate ignores their extra members (kind, causes, drives).
-  json sleep = render_plan_episodes(request, schedule.episodes);
-  json out = {{"model", model_to_name(ModelKind::kHybridPr)},
-          {"start", iso(request, 0.0)},
-          {"end", request.clock.format(request.horizon_end_unix)},
-          {"habitual_light",
-           {{"on", clock_text(p.habitual_light.on_hour)},
-            {"off", clock_text(p.habitual_light.off_hour)},
-            {"lux", p.habitual_light.lux}}},
-          {"tau_hours", p.tau_hours},
-          {"shifts", shifts},
-          {"light", render_plan_light(request, worker, schedule)},
-          {"sleep", sleep},
-          {"step_minutes", request.output_step_minutes}};
-  if (request.clock.has_zone()) out["timezone"] = request.clock.zone_name();
   return out;
 }
 

@@ -13,7 +13,7 @@
 //        "window_end" (only "scheduled" and "comfort_limit" switches are bound by the comfort
 //        windows; the others are forced by the roster or the window); drives are D_v at the switch
 //     "trace": {"start", "end", "step_minutes", ...},   exactly the trace `vigil simulate` returns
-//              for plan_simulation_request (the plan's light and sleep over the plan window)
+//              for the plan's light and sleep over the plan window (plan_simulation.h)
 //     "summary": {"objective", "cumulative_alertness", "shift_alertness", "shift_hours",
 //                 "mean_alertness_on_shift", "min_alertness_on_shift", "hours_below_zero_on_shift",
 //                 "nwti_hours", "sleep_hours", "nap_hours", "sleep_episodes", "naps",
@@ -39,7 +39,7 @@
 // }
 //
 // Every time in a plan is a whole second, so the light and sleep_episodes, fed back into
-// `vigil simulate` over the window (plan_simulation_request), give exactly the plan's trace.
+// `vigil simulate` over the window, give exactly the plan's trace (plan_simulation.h).
 #pragma once
 
 #include <vector>
@@ -47,6 +47,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/plan_request.h"
+#include "api/plan_simulation.h"
 #include "core/plan.h"
 #include "core/plan_optimizer.h"
 
@@ -59,20 +60,16 @@ struct EvaluatedSchedule {
 
 // Everything computed for one worker.
 struct WorkerPlan {
-  PlanOutcome outcome;        // as the optimizer returned it (its schedule is superseded by `plan`)
-  EvaluatedSchedule plan;     // the plan as written: switches on whole seconds, sampled like the trace
+  PlanOutcome outcome;     // as the optimizer returned it (its schedule is superseded by `plan`)
+  EvaluatedSchedule plan;  // the plan as written: switches on whole seconds, sampled like the trace
   EvaluatedSchedule spontaneous, periodic_guess, cns;
-  nlohmann::json simulation;  // run_simulation(plan_simulation_request(...))
+  ScheduleTrace plan_trace;         // simulate_schedule of plan.schedule: the response's trace
+  ScheduleTrace spontaneous_trace;  // simulate_schedule of spontaneous.schedule, to plot beside it
 };
 
 // The plan's light segments and sleep episodes as the response writes them.
 nlohmann::json render_plan_light(const PlanRequest& request, const PlanWorker& worker, const PlanSchedule& schedule);
 nlohmann::json render_plan_episodes(const PlanRequest& request, const std::vector<PlannedEpisode>& episodes);
-
-// The simulate request that reproduces a plan: the plan window as start/end, the worker's shifts,
-// habitual light and tau, the plan's light segments and sleep episodes, the request's step_minutes.
-nlohmann::json plan_simulation_request(const PlanRequest& request, const PlanWorker& worker,
-                                       const PlanSchedule& schedule);
 
 // One worker's object of the response's "workers" array.
 nlohmann::json render_worker_plan(const PlanRequest& request, const PlanWorker& worker, const WorkerPlan& plan);

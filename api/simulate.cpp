@@ -4,10 +4,8 @@
 #include <string>
 
 #include "api/problem.h"
-#include "api/simulation_request.h"
 #include "api/simulation_response.h"
 #include "core/calibration.h"
-#include "core/simulation.h"
 
 namespace vigil::api {
 
@@ -52,15 +50,19 @@ nlohmann::json parse_json_text(std::string_view text) {
   }
 }
 
-nlohmann::json run_simulation(const nlohmann::json& request_json) {
-  const SimulationRequest request = parse_simulation_request(request_json);
+SimulationResult simulate_request(const SimulationRequest& request) {
   SimulationOptions options;
   options.output_step_hours = request.output_step_hours;
   // Observations are matched against the dense trajectory, not the coarser output samples.
   options.keep_dense = !request.observations.empty();
-  const SimulationResult result = simulate(request.model, request.scenario, options);
+  SimulationResult result = simulate(request.model, request.scenario, options);
   if (result.status != SimulationStatus::kOk) throw SolverFailure(result.message);
+  return result;
+}
 
+nlohmann::json run_simulation(const nlohmann::json& request_json) {
+  const SimulationRequest request = parse_simulation_request(request_json);
+  const SimulationResult result = simulate_request(request);
   std::optional<Calibration> calibration;
   if (!request.observations.empty()) {
     calibration = calibrate(alertness_at_observations(request, result), request.observations);
