@@ -12,16 +12,13 @@
 #include <vector>
 
 #include "api/iso_time.h"
+#include "api/result_document.h"
 
 namespace vigil::api {
 
 namespace {
 
 using nlohmann::json;
-
-struct Span {
-  double start = 0.0, end = 0.0;  // [unix s]
-};
 
 struct Event {
   double start = 0.0, end = 0.0;
@@ -32,34 +29,15 @@ struct Event {
   bool opaque = false;
 };
 
-[[noreturn]] void not_a_plan(std::string_view why) {
-  throw std::invalid_argument("not a plan document: " + std::string(why));
-}
-
-const json* find(const json& object, std::string_view key) {
-  if (!object.is_object()) return nullptr;
-  const auto it = object.find(key);
-  return it == object.end() || it->is_null() ? nullptr : &*it;
-}
-
-double time_of(const json* v) {
-  if (!v || !v->is_string()) not_a_plan("a time is missing or not a string");
-  return parse_iso_time(v->get_ref<const std::string&>()).unix_seconds;
-}
-
-std::vector<Span> spans_of(const json* list) {
-  std::vector<Span> out;
-  if (!list || !list->is_array()) return out;
-  for (const json& e : *list) out.push_back({time_of(find(e, "start")), time_of(find(e, "end"))});
-  std::sort(out.begin(), out.end(), [](const Span& a, const Span& b) { return a.start < b.start; });
-  return out;
+void sort_by_start(std::vector<TimeSpan>& spans) {
+  std::sort(spans.begin(), spans.end(), [](const TimeSpan& a, const TimeSpan& b) { return a.start < b.start; });
 }
 
 // The parts of [a, b) outside every span of `cut` (sorted by start).
-std::vector<Span> minus(double a, double b, const std::vector<Span>& cut) {
-  std::vector<Span> out;
+std::vector<TimeSpan> minus(double a, double b, const std::vector<TimeSpan>& cut) {
+  std::vector<TimeSpan> out;
   double from = a;
-  for (const Span& c : cut) {
+  for (const TimeSpan& c : cut) {
     if (c.end <= from) continue;
     if (c.start >= b) break;
     if (c.start > from) out.push_back({from, c.start});
@@ -100,27 +78,27 @@ std::string lux_text(double lux) {
   return buf;
 }
 
-std::string cause_words(const json* cause) {
-  if (!cause || !cause->is_string()) return "as planned";
-  const std::string& c = cause->get_ref<const std::string&>();
-  if (c == "scheduled") return "as planned";
-  if (c == "comfort_limit") return "at the edge of the comfortable window";
-  if (c == "shift_end") return "at the shift's end";
-  if (c == "shift_start") return "at the shift's start";
-  if (c == "window_start") return "already asleep when the plan starts";
-  if (c == "window_end") return "still asleep when the plan ends";
-  return c;
+std::string_view cause_words(SwitchCause cause) {
+  switch (cause) {
+    case SwitchCause::kScheduled: return "as planned";
+    case SwitchCause::kComfortLimit: return "at the edge of the comfortable window";
+    case SwitchCause::kShiftEnd: return "at the shift's end";
+    case SwitchCause::kShiftStart: return "at the shift's start";
+    case SwitchCause::kWindowStart: return "already asleep when the plan starts";
+    case SwitchCause::kWindowEnd: return "still asleep when the plan ends";
+  }
+  return "as planned";
 }
 
 // Light blocks: maximal stretches where `keep(lux)` holds, outside `cut`; pieces touching within a
 // second are one block. Returns (span, time-weighted mean lux).
 template <typename Keep>
-std::vector<std::pair<Span, double>> light_blocks(const std::vector<std::pair<Span, double>>& light,
-                                                  const std::vector<Span>& cut, Keep keep) {
-  std::vector<std::pair<Span, double>> blocks;  // lux here is the integral until the end
+std::vector<std::pair<TimeSpan, double>> light_blocks(const std::vector<std::pair<TimeSpan, double>>& light,
+                                                  const std::vector<TimeSpan>& cut, Keep keep) {
+  std::vector<std::pair<TimeSpan, double>> blocks;  // lux here is the integral until the end
   for (const auto& [seg, lux] : light) {
     if (!keep(lux)) continue;
-    for (const Span& piece : minus(seg.start, seg.end, cut)) {
+    for (const TimeSpan& piece : minus(seg.start, seg.end, cut)) {
       if (!blocks.empty() && std::fabs(blocks.back().first.end - piece.start) < 1.0) {
         blocks.back().first.end = piece.end;
         blocks.back().second += lux * (piece.end - piece.start);
@@ -129,7 +107,7 @@ std::vector<std::pair<Span, double>> light_blocks(const std::vector<std::pair<Sp
       }
     }
   }
-  std::vector<std::pair<Span, double>> out;
+  std::vector<std::pair<TimeSpan, double>> out;
   for (auto& [span, integral] : blocks) {
     const double length = span.end - span.start;
     if (length < kMinLightEventMinutes * 60.0 - 1e-6) continue;
@@ -176,49 +154,32 @@ std::string ics_fold_line(const std::string& line) {
   return out;
 }
 
-std::string render_plan_ics(const json& plan, const std::string& worker_id, std::optional<double> dtstamp_unix) {
-  const json* workers = find(plan, "workers");
-  const json* window = find(plan, "window");
-  if (!workers || !workers->is_array() || !window) not_a_plan("it has no workers or window");
-  const json* worker = nullptr;
-  for (const json& w : *workers)
-    if (const json* id = find(w, "id"); id && id->is_string() && id->get_ref<const std::string&>() == worker_id)
-      worker = &w;
-  if (!worker) throw std::out_of_range("the plan has no worker \"" + worker_id + "\"");
-  const double window_start = time_of(find(*window, "start")), window_end = time_of(find(*window, "end"));
-
+std::string render_plan_ics(const PlanResult& plan, std::optional<double> dtstamp_unix) {
+  const std::string& worker_id = plan.worker_id;
   std::vector<Event> events;
-  // Sleep.
-  std::vector<Span> sleep;
-  if (const json* list = find(*worker, "sleep_episodes"); list && list->is_array())
-    for (const json& e : *list) {
-      const Span s{time_of(find(e, "start")), time_of(find(e, "end"))};
-      sleep.push_back(s);
-      const json* kind = find(e, "kind");
-      const bool nap = kind && kind->is_string() && kind->get_ref<const std::string&>() == "nap";
-      events.push_back({s.start, s.end, 0, "sleep", nap ? "Nap" : "Sleep",
-                        std::string(nap ? "Nap" : "Main sleep") + " planned by vigil for " + worker_id +
-                            ". Falls asleep " + cause_words(find(e, "onset_cause")) + ", wakes " +
-                            cause_words(find(e, "wake_cause")) + ".",
-                        true});
-    }
-  std::sort(sleep.begin(), sleep.end(), [](const Span& a, const Span& b) { return a.start < b.start; });
-  const std::vector<Span> shifts = spans_of(find(*worker, "shifts"));
+  std::vector<TimeSpan> sleep;
+  for (const ResultSleepEpisode& e : plan.sleep_episodes) {
+    sleep.push_back(e.span);
+    const bool nap = e.kind == EpisodeKind::kNap;
+    events.push_back({e.span.start, e.span.end, 0, "sleep", nap ? "Nap" : "Sleep",
+                      std::string(nap ? "Nap" : "Main sleep") + " planned by vigil for " + worker_id +
+                          ". Falls asleep " + std::string(cause_words(e.onset_cause)) + ", wakes " +
+                          std::string(cause_words(e.wake_cause)) + ".",
+                      true});
+  }
+  sort_by_start(sleep);
+  std::vector<TimeSpan> shifts = plan.shifts.value_or(std::vector<TimeSpan>{});
+  sort_by_start(shifts);
 
-  // Light.
-  std::vector<std::pair<Span, double>> light;
+  std::vector<std::pair<TimeSpan, double>> light;
   double max_lux = 0.0;
-  if (const json* list = find(*worker, "light"); list && list->is_array())
-    for (const json& l : *list) {
-      const json* lux = find(l, "lux");
-      if (!lux || !lux->is_number()) not_a_plan("a light segment has no lux");
-      light.push_back({{time_of(find(l, "start")), time_of(find(l, "end"))}, lux->get<double>()});
-      max_lux = std::max(max_lux, lux->get<double>());
-    }
+  for (const ResultLightSegment& l : plan.light) {
+    light.push_back({l.span, l.lux});
+    max_lux = std::max(max_lux, l.lux);
+  }
   std::sort(light.begin(), light.end(), [](const auto& a, const auto& b) { return a.first.start < b.first.start; });
-  if (const json* request = find(plan, "request"))
-    if (const json* settings = find(*request, "light"))
-      if (const json* m = find(*settings, "max_lux"); m && m->is_number()) max_lux = m->get<double>();
+  // The plan's max_lux, not the brightest segment's: "bright" is relative to what the plan may use.
+  if (plan.max_lux) max_lux = *plan.max_lux;
   const double threshold = kBrightLightFraction * max_lux;
   if (max_lux > 0)
     for (const auto& [span, lux] : light_blocks(light, sleep, [&](double l) { return l > 0 && l >= threshold; }))
@@ -227,9 +188,9 @@ std::string render_plan_ics(const json& plan, const std::string& worker_id, std:
                             " lux at the eye: daylight, a light box or bright room light). Planned by vigil for " +
                             worker_id + " to move the body clock.",
                         false});
-  std::vector<Span> busy = sleep;
+  std::vector<TimeSpan> busy = sleep;
   busy.insert(busy.end(), shifts.begin(), shifts.end());
-  std::sort(busy.begin(), busy.end(), [](const Span& a, const Span& b) { return a.start < b.start; });
+  sort_by_start(busy);
   for (const auto& [span, lux] : light_blocks(light, busy, [](double l) { return l <= 0; }))
     events.push_back({span.start, span.end, 2, "dark", "Avoid light: dim light / blue-blocking glasses",
                       "Keep the light dim now (or wear blue-blocking glasses outdoors): light at this time would "
@@ -240,6 +201,7 @@ std::string render_plan_ics(const json& plan, const std::string& worker_id, std:
     return a.start != b.start ? a.start < b.start : a.order < b.order;
   });
 
+  const double window_start = plan.window.start, window_end = plan.window.end;
   const std::string key = hex16(fnv1a(utc_stamp(window_start) + "|" + utc_stamp(window_end) + "|" + worker_id));
   const double now = dtstamp_unix ? *dtstamp_unix : static_cast<double>(std::time(nullptr));
   std::string out;
@@ -265,6 +227,10 @@ std::string render_plan_ics(const json& plan, const std::string& worker_id, std:
   }
   put("END:VCALENDAR");
   return out;
+}
+
+std::string render_plan_ics(const json& plan, const std::string& worker_id, std::optional<double> dtstamp_unix) {
+  return render_plan_ics(decode_plan_result(plan, worker_id), dtstamp_unix);
 }
 
 }  // namespace vigil::api

@@ -25,15 +25,20 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/plan_result.h"
+
 namespace vigil::api {
 
 inline constexpr double kBrightLightFraction = 0.5;
 inline constexpr double kMinLightEventMinutes = 5.0;
 
-// `plan` is a plan document as `vigil optimize` prints it (plan_response.h); the light-avoidance
-// blocks use the worker's "shifts" when the document has them. `dtstamp_unix` is the DTSTAMP (the
-// time the calendar is produced); default: now. A service may pass the plan's finish time to keep
-// the file byte-identical across downloads. Throws std::out_of_range for an unknown worker and
+// The calendar of one worker's plan; the light-avoidance blocks leave out the worker's shifts when
+// they are known. `dtstamp_unix` is the DTSTAMP (the time the calendar is produced); default: now.
+// A service may pass the plan's finish time to keep the file byte-identical across downloads.
+std::string render_plan_ics(const PlanResult& plan, std::optional<double> dtstamp_unix = std::nullopt);
+
+// The same for worker `worker_id` of a plan document as `vigil optimize` prints it
+// (plan_response.h), decoded by decode_plan_result: std::out_of_range for an unknown worker,
 // std::invalid_argument when the document is not a plan.
 std::string render_plan_ics(const nlohmann::json& plan, const std::string& worker_id,
                             std::optional<double> dtstamp_unix = std::nullopt);

@@ -99,23 +99,33 @@ IsoTime parse_iso_time(std::string_view s) {
   return {t.local_seconds - *t.offset_minutes * 60.0, *t.offset_minutes};
 }
 
-std::string format_iso_time(double unix_seconds, int offset_minutes) {
+LocalReading local_reading(double unix_seconds, int offset_minutes) {
   const long long local = std::llround(unix_seconds) + offset_minutes * 60LL;
   // Floor division, so that times before 1970 land on the right day.
-  long long days = local / 86400;
+  long long day = local / 86400;
   long long second_of_day = local % 86400;
   if (second_of_day < 0) {
     second_of_day += 86400;
-    --days;
+    --day;
   }
-  const std::chrono::year_month_day ymd{std::chrono::sys_days{std::chrono::days{days}}};
+  return {day, static_cast<int>(second_of_day)};
+}
+
+std::string format_utc_offset(int offset_minutes) {
   const int offset_abs = std::abs(offset_minutes);
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%04d-%02u-%02uT%02lld:%02lld:%02lld%c%02d:%02d", int(ymd.year()),
-                unsigned(ymd.month()), unsigned(ymd.day()), second_of_day / 3600,
-                second_of_day / 60 % 60, second_of_day % 60, offset_minutes < 0 ? '-' : '+',
-                offset_abs / 60, offset_abs % 60);
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%c%02d:%02d", offset_minutes < 0 ? '-' : '+', offset_abs / 60, offset_abs % 60);
   return buf;
+}
+
+std::string format_iso_time(double unix_seconds, int offset_minutes) {
+  const LocalReading local = local_reading(unix_seconds, offset_minutes);
+  const std::chrono::year_month_day ymd{std::chrono::sys_days{std::chrono::days{local.day}}};
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%04d-%02u-%02uT%02d:%02d:%02d", int(ymd.year()), unsigned(ymd.month()),
+                unsigned(ymd.day()), local.second_of_day / 3600, local.second_of_day / 60 % 60,
+                local.second_of_day % 60);
+  return buf + format_utc_offset(offset_minutes);
 }
 
 double parse_clock_time(std::string_view s) {

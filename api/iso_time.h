@@ -33,6 +33,16 @@ LocalDateTime parse_local_date_time(std::string_view text, bool offset_optional)
 // so every time in a response has the same shape.
 std::string format_iso_time(double unix_seconds, int offset_minutes);
 
+// The offset as format_iso_time writes it: "+01:00", "-04:30", "+00:00".
+std::string format_utc_offset(int offset_minutes);
+
+// The local reading of `unix_seconds`, rounded to the nearest second, at a UTC offset.
+struct LocalReading {
+  long long day = 0;      // days since 1970-01-01 (local)
+  int second_of_day = 0;  // [0, 86400)
+};
+LocalReading local_reading(double unix_seconds, int offset_minutes);
+
 // Parses a wall-clock time "HH:MM" from "00:00" to "24:00" into hours (8.5 for "08:30").
 // Throws std::invalid_argument.
 double parse_clock_time(std::string_view text);

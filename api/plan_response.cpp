@@ -7,6 +7,7 @@
 #include <string>
 #include <string_view>
 
+#include "api/episode_names.h"
 #include "api/simulation_response.h"
 
 namespace vigil::api {
@@ -23,20 +24,6 @@ json render_intervals(const PlanRequest& request, const std::vector<Interval>& i
   json out = json::array();
   for (const Interval& s : intervals) out.push_back({{"start", iso(request, s.start)}, {"end", iso(request, s.end)}});
   return out;
-}
-
-std::string_view kind_name(EpisodeKind kind) { return kind == EpisodeKind::kNap ? "nap" : "main"; }
-
-std::string_view cause_name(SwitchCause cause) {
-  switch (cause) {
-    case SwitchCause::kScheduled: return "scheduled";
-    case SwitchCause::kComfortLimit: return "comfort_limit";
-    case SwitchCause::kShiftEnd: return "shift_end";
-    case SwitchCause::kShiftStart: return "shift_start";
-    case SwitchCause::kWindowStart: return "window_start";
-    case SwitchCause::kWindowEnd: return "window_end";
-  }
-  return "scheduled";
 }
 
 std::string_view termination_name(PlanTermination t) {
@@ -186,9 +173,9 @@ json render_plan_episodes(const PlanRequest& request, const std::vector<PlannedE
   for (const PlannedEpisode& e : episodes)
     out.push_back({{"start", iso(request, e.onset)},
                    {"end", iso(request, e.wake)},
-                   {"kind", kind_name(e.kind)},
-                   {"onset_cause", cause_name(e.onset_cause)},
-                   {"wake_cause", cause_name(e.wake_cause)},
+                   {"kind", episode_kind_name(e.kind)},
+                   {"onset_cause", switch_cause_name(e.onset_cause)},
+                   {"wake_cause", switch_cause_name(e.wake_cause)},
                    {"onset_drive_mV", rounded_output(e.onset_drive)},
                    {"wake_drive_mV", rounded_output(e.wake_drive)}});
   return out;

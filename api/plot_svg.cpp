@@ -2,16 +2,17 @@
 
 #include <algorithm>
 #include <cctype>
-#include <set>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <optional>
-#include <stdexcept>
+#include <set>
 #include <string_view>
 #include <vector>
 
 #include "api/iso_time.h"
+#include "api/plan_result.h"
+#include "api/result_document.h"
 #include "api/wall_clock.h"
 
 namespace vigil::api {
@@ -23,9 +24,7 @@ using nlohmann::json;
 // ---- Figure model ---------------------------------------------------------------------------
 
 struct Series {
-  std::vector<std::optional<double>> values;  // sample i at start + i * step
-  double start = 0.0;                         // [unix s]
-  double step = 600.0;                        // [s]
+  AlertnessSamples samples;
   std::string cls;                            // "plan" or "baseline"
   std::string label;
   std::string color;
@@ -101,11 +100,7 @@ std::string two_digits(long long v) {
 }
 
 // "UTC+01:00" / "UTC-04:30" / "UTC".
-std::string offset_label(int minutes) {
-  if (minutes == 0) return "UTC";
-  const int a = std::abs(minutes);
-  return std::string("UTC") + (minutes < 0 ? "-" : "+") + two_digits(a / 60) + ":" + two_digits(a % 60);
-}
+std::string offset_label(int minutes) { return minutes == 0 ? "UTC" : "UTC" + format_utc_offset(minutes); }
 
 struct LocalDate {
   long long day = 0;  // days since 1970-01-01 (local)
@@ -113,13 +108,8 @@ struct LocalDate {
 };
 
 LocalDate local_of(const WallClock& clock, double unix_seconds) {
-  const long long local = std::llround(unix_seconds) + clock.offset_minutes_at(unix_seconds) * 60LL;
-  long long day = local / 86400, sec = local % 86400;
-  if (sec < 0) {
-    sec += 86400;
-    --day;
-  }
-  return {day, static_cast<int>(sec / 3600), static_cast<int>(sec / 60 % 60)};
+  const LocalReading local = local_reading(unix_seconds, clock.offset_minutes_at(unix_seconds));
+  return {local.day, local.second_of_day / 3600, local.second_of_day / 60 % 60};
 }
 
 std::string day_label(long long day) {
@@ -133,11 +123,11 @@ std::string day_label(long long day) {
          kMonths[unsigned(ymd.month()) - 1];
 }
 
+// "2026-03-02 08:00": the clock's reading, to the minute.
 std::string local_text(const WallClock& clock, double unix_seconds) {
-  const LocalDate l = local_of(clock, unix_seconds);
-  const std::chrono::year_month_day ymd{std::chrono::sys_days{std::chrono::days{l.day}}};
-  return std::to_string(int(ymd.year())) + "-" + two_digits(unsigned(ymd.month())) + "-" +
-         two_digits(unsigned(ymd.day())) + " " + two_digits(l.hour) + ":" + two_digits(l.minute);
+  std::string text = format_iso_time(unix_seconds, clock.offset_minutes_at(unix_seconds)).substr(0, 16);
+  text[10] = ' ';
+  return text;
 }
 
 std::string clock_label(const WallClock& clock, double t0, double t1) {
@@ -146,79 +136,6 @@ std::string clock_label(const WallClock& clock, double t0, double t1) {
     return clock.zone_name() + ", " + offset_label(a) + (a != b ? " to " + offset_label(b) : "");
   }
   return offset_label(clock.offset_minutes_at(t0));
-}
-
-// ---- Reading the documents ------------------------------------------------------------------
-
-[[noreturn]] void not_a(std::string_view what, std::string_view why) {
-  throw std::invalid_argument("not " + std::string(what) + ": " + std::string(why));
-}
-
-double time_of(const json& v, std::string_view what) {
-  if (!v.is_string()) not_a(what, "a time is not a string");
-  return parse_iso_time(v.get_ref<const std::string&>()).unix_seconds;
-}
-
-// A request's time: with a zone (the request names a timezone) the offset may be left out.
-double request_time_of(const json& v, std::string_view what, const WallClock* zone) {
-  if (!zone || !zone->has_zone()) return time_of(v, what);
-  if (!v.is_string()) not_a(what, "a time is not a string");
-  const std::string& text = v.get_ref<const std::string&>();
-  const LocalDateTime t = parse_local_date_time(text, true);
-  return t.offset_minutes ? t.local_seconds - *t.offset_minutes * 60.0 : zone->from_local(t.local_seconds, text);
-}
-
-// The wall clock of a document: its time zone if it names one, otherwise the offset of `start`.
-WallClock clock_of(const json* timezone, const json& start, std::string_view what) {
-  if (timezone && timezone->is_string()) return WallClock::zone(timezone->get_ref<const std::string&>());
-  if (!start.is_string()) not_a(what, "its start is not a string");
-  return WallClock::fixed(parse_iso_time(start.get_ref<const std::string&>()).offset_minutes);
-}
-
-const json* find(const json& object, std::string_view key) {
-  if (!object.is_object()) return nullptr;
-  const auto it = object.find(key);
-  return it == object.end() || it->is_null() ? nullptr : &*it;
-}
-
-std::vector<std::optional<double>> numbers(const json* list) {
-  std::vector<std::optional<double>> out;
-  if (!list || !list->is_array()) return out;
-  out.reserve(list->size());
-  for (const json& v : *list) out.push_back(v.is_number() ? std::optional(v.get<double>()) : std::nullopt);
-  return out;
-}
-
-// A trace object with start and step_minutes (a plan's trace, or a simulation result itself).
-Series series_of(const json& holder, const json& trace, std::string cls, std::string label, std::string color,
-                 std::string dash, double width, std::string_view what) {
-  Series s;
-  const json* start = find(holder, "start");
-  const json* step = find(holder, "step_minutes");
-  if (!start || !step || !step->is_number()) not_a(what, "the trace has no start or step_minutes");
-  s.start = time_of(*start, what);
-  s.step = step->get<double>() * 60.0;
-  if (!(s.step > 0)) not_a(what, "the trace's step_minutes is not positive");
-  s.values = numbers(find(trace, "alertness"));
-  s.cls = std::move(cls);
-  s.label = std::move(label);
-  s.color = std::move(color);
-  s.dash = std::move(dash);
-  s.width = width;
-  return s;
-}
-
-// `zone`: the list is from a request naming this time zone (its times may lack offsets).
-std::vector<Band> bands_of(const json* list, std::string_view what, const WallClock* zone = nullptr) {
-  std::vector<Band> out;
-  if (!list || !list->is_array()) return out;
-  for (const json& e : *list) {
-    if (!e.is_object() || !e.contains("start") || !e.contains("end")) not_a(what, "an interval lacks start or end");
-    const json* kind = find(e, "kind");
-    out.push_back({request_time_of(e.at("start"), what, zone), request_time_of(e.at("end"), what, zone),
-                   kind && kind->is_string() && kind->get_ref<const std::string&>() == "nap"});
-  }
-  return out;
 }
 
 // ---- Drawing --------------------------------------------------------------------------------
@@ -294,7 +211,7 @@ std::string render(const Figure& f) {
   // Vertical range: every value drawn, and 0.
   double lo = 0.0, hi = 0.0;
   for (const Series& s : f.series)
-    for (const auto& v : s.values)
+    for (const auto& v : s.samples.values)
       if (v && std::isfinite(*v)) {
         lo = std::min(lo, *v);
         hi = std::max(hi, *v);
@@ -427,14 +344,15 @@ std::string render(const Figure& f) {
               " stroke-linejoin=\"round\" points=\"" + points + "\"/>\n");
       points.clear();
     };
-    for (std::size_t i = 0; i < s.values.size(); ++i) {
-      const double t = s.start + static_cast<double>(i) * s.step;
-      if (!s.values[i] || !std::isfinite(*s.values[i]) || t < f.t0 - 1e-6 || t > f.t1 + 1e-6) {
+    const std::vector<std::optional<double>>& values = s.samples.values;
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      const double t = s.samples.start + static_cast<double>(i) * s.samples.step_seconds;
+      if (!values[i] || !std::isfinite(*values[i]) || t < f.t0 - 1e-6 || t > f.t1 + 1e-6) {
         flush();
         continue;
       }
       if (!points.empty()) points += ' ';
-      points += px(X(t)) + "," + px(Y(*s.values[i]));
+      points += px(X(t)) + "," + px(Y(*values[i]));
     }
     flush();
   }
@@ -478,15 +396,36 @@ std::string render(const Figure& f) {
   return std::move(svg.str());
 }
 
-std::string objective_words(std::string_view name) {
-  if (name == "shift_alertness") return "alertness on shift";
-  if (name == "cumulative_alertness") return "cumulative alertness";
-  return std::string(name);
+std::string objective_words(PlanObjective objective) {
+  return objective == PlanObjective::kShiftAlertness ? "alertness on shift" : "cumulative alertness";
 }
 
-std::string summary_number(const json* summary, std::string_view key, int digits) {
-  const json* v = summary ? find(*summary, key) : nullptr;
-  return v && v->is_number() ? fixed(v->get<double>(), digits) : "n/a";
+std::string figure_number(const std::optional<double>& v, int digits) { return v ? fixed(*v, digits) : "n/a"; }
+
+std::vector<Band> bands_of(const std::vector<TimeSpan>& spans) {
+  std::vector<Band> out;
+  for (const TimeSpan& s : spans) out.push_back({s.start, s.end, false});
+  return out;
+}
+
+// The title and the two subtitle lines of a plan's figure.
+void describe_plan(const PlanResult& plan, Figure& f) {
+  const ResultSummary& mine = plan.summary;
+  const ResultSummary& spontaneous = plan.baseline_summary;
+  f.title = "vigil plan for " + plan.worker_id + ": objective " + objective_words(plan.objective);
+  std::string sub;
+  if (plan.objective == PlanObjective::kShiftAlertness)
+    sub = "mean A on shift " + figure_number(mine.mean_alertness_on_shift, 2) + " (spontaneous " +
+          figure_number(spontaneous.mean_alertness_on_shift, 2) + "); ";
+  if (mine.mean_vas_on_shift)
+    sub += "predicted VAS on shift " + figure_number(mine.mean_vas_on_shift, 0) + " (spontaneous " +
+           figure_number(spontaneous.mean_vas_on_shift, 0) + "); ";
+  sub += "objective " + figure_number(mine.objective, 2) + " (spontaneous " + figure_number(spontaneous.objective, 2) +
+         ") alertness h; sleep " + figure_number(mine.sleep_hours, 1) + " h, naps " +
+         figure_number(mine.nap_hours, 1) + " h";
+  f.subtitle = sub;
+  f.period = "plan window " + local_text(f.clock, f.t0) + " to " + local_text(f.clock, f.t1) + " (" +
+             clock_label(f.clock, f.t0, f.t1) + "); VAS and alertness are model predictions";
 }
 
 }  // namespace
@@ -515,114 +454,79 @@ std::vector<std::string> plot_file_stems(const std::vector<std::string>& worker_
   return out;
 }
 
-std::string render_plan_svg(const json& plan, const std::string& worker_id) {
-  constexpr std::string_view what = "a plan document";
-  const json* workers = find(plan, "workers");
-  const json* window = find(plan, "window");
-  if (!workers || !workers->is_array() || !window || !window->is_object()) not_a(what, "it has no workers or window");
-  const json* worker = nullptr;
-  for (const json& w : *workers)
-    if (const json* id = find(w, "id"); id && id->is_string() && id->get_ref<const std::string&>() == worker_id)
-      worker = &w;
-  if (!worker) throw std::out_of_range("the plan has no worker \"" + worker_id + "\"");
-  const json* request = find(plan, "request");
-  const json* timezone = request ? find(*request, "timezone") : nullptr;
-  const json* trace = find(*worker, "trace");
-  if (!trace) not_a(what, "the worker has no trace");
-
+std::string render_plan_svg(const PlanResult& plan) {
+  if (!plan.trace) not_a("a plan document", "the worker has no trace");
   Figure f;
-  f.clock = clock_of(timezone, window->value("start", json()), what);
-  f.t0 = time_of(window->value("start", json()), what);
-  f.t1 = time_of(window->value("end", json()), what);
-  if (!(f.t1 > f.t0)) not_a(what, "its window is empty");
-  f.series.push_back(series_of(*trace, *trace, "plan", "optimized plan", "#000000", "", 1.8, what));
-  const json* baselines = find(*worker, "baselines");
-  const json* spontaneous = baselines ? find(*baselines, "spontaneous") : nullptr;
-  const json* baseline_trace = spontaneous ? find(*spontaneous, "trace") : nullptr;
-  if (baseline_trace && find(*baseline_trace, "alertness"))
-    f.series.push_back(series_of(*baseline_trace, *baseline_trace, "baseline", "spontaneous baseline", "#8d6e63",
-                                 "5 3", 1.4, what));
+  f.clock = plan.clock;
+  f.t0 = plan.window.start;
+  f.t1 = plan.window.end;
+  f.series.push_back({*plan.trace, "plan", "optimized plan", "#000000", "", 1.8});
+  if (plan.baseline_trace)
+    f.series.push_back({*plan.baseline_trace, "baseline", "spontaneous baseline", "#8d6e63", "5 3", 1.4});
   else
     f.notes.push_back("The spontaneous baseline's trace is not in this plan document; only the plan is drawn.");
-  f.sleep = bands_of(find(*worker, "sleep_episodes"), what);
-  if (const json* shifts = find(*worker, "shifts")) {
-    f.shifts = bands_of(shifts, what);
+  for (const ResultSleepEpisode& e : plan.sleep_episodes)
+    f.sleep.push_back({e.span.start, e.span.end, e.kind == EpisodeKind::kNap});
+  if (plan.shifts) {
+    f.shifts = bands_of(*plan.shifts);
     f.show_shifts = true;
   }
-  if (const json* light = find(*worker, "light"); light && light->is_array())
-    for (const json& l : *light) {
-      const json* lux = find(l, "lux");
-      if (!l.is_object() || !lux || !lux->is_number()) not_a(what, "a light segment has no lux");
-      f.light.push_back({time_of(l.value("start", json()), what), time_of(l.value("end", json()), what),
-                         lux->get<double>()});
-    }
-  const json* light_settings = request ? find(*request, "light") : nullptr;
-  const json* max_lux = light_settings ? find(*light_settings, "max_lux") : nullptr;
-  f.max_lux = max_lux && max_lux->is_number() ? max_lux->get<double>() : 0.0;
-  for (const LightBand& l : f.light) f.max_lux = std::max(f.max_lux, l.lux);
-  if (const json* horizon = request ? find(*request, "horizon") : nullptr)
-    if (const json* hs = find(*horizon, "start")) f.horizon_start = time_of(*hs, what);
-
-  const json* objective = request ? find(*request, "objective") : nullptr;
-  const std::string objective_name =
-      objective && objective->is_string() ? objective->get<std::string>() : std::string("shift_alertness");
-  f.title = "vigil plan for " + worker_id + ": objective " + objective_words(objective_name);
-  const json* summary = find(*worker, "summary");
-  const json* baseline_summary = spontaneous ? find(*spontaneous, "summary") : nullptr;
-  std::string sub;
-  if (objective_name == "shift_alertness")
-    sub = "mean A on shift " + summary_number(summary, "mean_alertness_on_shift", 2) + " (spontaneous " +
-          summary_number(baseline_summary, "mean_alertness_on_shift", 2) + "); ";
-  if (summary && find(*summary, "mean_vas_on_shift"))
-    sub += "predicted VAS on shift " + summary_number(summary, "mean_vas_on_shift", 0) + " (spontaneous " +
-           summary_number(baseline_summary, "mean_vas_on_shift", 0) + "); ";
-  sub += "objective " + summary_number(summary, "objective", 2) + " (spontaneous " +
-         summary_number(baseline_summary, "objective", 2) + ") alertness h; sleep " +
-         summary_number(summary, "sleep_hours", 1) + " h, naps " + summary_number(summary, "nap_hours", 1) + " h";
-  f.subtitle = sub;
-  f.period = "plan window " + local_text(f.clock, f.t0) + " to " + local_text(f.clock, f.t1) + " (" +
-             clock_label(f.clock, f.t0, f.t1) + "); VAS and alertness are model predictions";
+  f.max_lux = plan.max_lux.value_or(0.0);
+  for (const ResultLightSegment& l : plan.light) {
+    f.light.push_back({l.span.start, l.span.end, l.lux});
+    f.max_lux = std::max(f.max_lux, l.lux);
+  }
+  f.horizon_start = plan.horizon_start;
+  describe_plan(plan, f);
   return render(f);
+}
+
+std::string render_plan_svg(const json& plan, const std::string& worker_id) {
+  return render_plan_svg(decode_plan_result(plan, worker_id));
 }
 
 std::string render_simulation_svg(const json& result, const json& request) {
   constexpr std::string_view what = "a simulation result";
-  const json* trace = find(result, "trace");
-  if (!trace || !find(result, "start") || !find(result, "end")) not_a(what, "it has no trace, start or end");
-  const json* timezone = find(result, "timezone");
-  if (!timezone && request.is_object()) timezone = find(request, "timezone");
+  const json* trace = present_member(result, "trace");
+  const json* start = present_member(result, "start");
+  if (!trace || !start || !present_member(result, "end")) not_a(what, "it has no trace, start or end");
+  const json* timezone = present_member(result, "timezone");
+  if (!timezone && request.is_object()) timezone = present_member(request, "timezone");
 
   Figure f;
-  f.clock = clock_of(timezone, result.at("start"), what);
-  f.t0 = time_of(result.at("start"), what);
-  f.t1 = time_of(result.at("end"), what);
+  if (timezone && timezone->is_string()) f.clock = WallClock::zone(timezone->get_ref<const std::string&>());
+  else if (start->is_string()) f.clock = WallClock::fixed(parse_iso_time(start->get_ref<const std::string&>()).offset_minutes);
+  f.t0 = instant_of(start, what);
+  f.t1 = instant_of(present_member(result, "end"), what);
   if (!(f.t1 > f.t0)) not_a(what, "its horizon is empty");
-  f.series.push_back(series_of(result, *trace, "plan", "alertness", "#000000", "", 1.8, what));
-  f.sleep = bands_of(find(result, "sleep_episodes"), what);
-  if (request.is_object())
-    if (const json* shifts = find(request, "shifts")) {
-      f.shifts = bands_of(shifts, "a simulation request", &f.clock);
-      f.show_shifts = true;
-    }
+  f.series.push_back({alertness_samples(result, *trace, what), "plan", "alertness", "#000000", "", 1.8});
+  for (const TimeSpan& e : spans_of(present_member(result, "sleep_episodes"), what))
+    f.sleep.push_back({e.start, e.end, false});
+  // The request's shifts, read in its clock (in a zone, their offsets may be left out).
+  if (const json* shifts = present_member(request, "shifts")) {
+    f.shifts = bands_of(spans_of(shifts, "a simulation request", &f.clock));
+    f.show_shifts = true;
+  }
   // The light as sampled: sample i holds from its time to the next sample's.
-  const std::vector<std::optional<double>> lux = numbers(find(*trace, "light_lux"));
-  const Series& s = f.series.front();
+  const std::vector<std::optional<double>> lux = numbers_of(present_member(*trace, "light_lux"));
+  const AlertnessSamples& samples = f.series.front().samples;
   for (std::size_t i = 0; i < lux.size(); ++i) {
-    const double a = s.start + static_cast<double>(i) * s.step, b = std::min(a + s.step, f.t1);
+    const double a = samples.start + static_cast<double>(i) * samples.step_seconds;
+    const double b = std::min(a + samples.step_seconds, f.t1);
     const double v = lux[i].value_or(0.0);
     if (!f.light.empty() && f.light.back().lux == v && std::fabs(f.light.back().end - a) < 1e-6) f.light.back().end = b;
     else if (b > a) f.light.push_back({a, b, v});
     f.max_lux = std::max(f.max_lux, v);
   }
-  if (!lux.empty()) f.notes.push_back("Light as sampled every " + fixed(s.step / 60.0, 0) + " min.");
+  if (!lux.empty()) f.notes.push_back("Light as sampled every " + fixed(samples.step_seconds / 60.0, 0) + " min.");
 
-  const json* model = find(result, "model");
-  const json* summary = find(result, "summary");
+  const json* model = present_member(result, "model");
+  const json* summary = present_member(result, "summary");
+  const auto number = [&](std::string_view key) { return number_of(summary ? present_member(*summary, key) : nullptr); };
   f.title = "vigil simulation: " + (model && model->is_string() ? model->get<std::string>() : std::string("model"));
-  f.subtitle = "cumulative alertness " + summary_number(summary, "cumulative_alertness", 2) + " alertness h; ";
-  if (const json* mean = summary ? find(*summary, "mean_alertness_on_shift") : nullptr; mean && mean->is_number())
-    f.subtitle += "mean A on shift " + fixed(mean->get<double>(), 2) + "; ";
-  f.subtitle += "sleep " + summary_number(summary, "sleep_hours", 1) + " h";
+  f.subtitle = "cumulative alertness " + figure_number(number("cumulative_alertness"), 2) + " alertness h; ";
+  if (const auto mean = number("mean_alertness_on_shift")) f.subtitle += "mean A on shift " + fixed(*mean, 2) + "; ";
+  f.subtitle += "sleep " + figure_number(number("sleep_hours"), 1) + " h";
   f.period = local_text(f.clock, f.t0) + " to " + local_text(f.clock, f.t1) + " (" + clock_label(f.clock, f.t0, f.t1) +
              "); alertness is a model prediction";
   return render(f);

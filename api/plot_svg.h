@@ -21,15 +21,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/plan_result.h"
+
 namespace vigil::api {
 
-// The figure of one worker of a plan document, as `vigil optimize` prints it (plan_response.h):
-// the plan's alertness (trace.alertness) against the spontaneous baseline's
-// (baselines.spontaneous.trace.alertness; left out, with a note in the legend, when the document
-// lacks it), the plan's sleep episodes, light segments and the worker's shifts (optional). The
-// clock on the axis is the plan's: request.timezone when the plan names one, otherwise the offset
-// of window.start. Throws std::out_of_range when the plan holds no worker `worker_id`, and
-// std::invalid_argument when the document is not a plan.
+// The figure of one worker's plan: the plan's alertness (trace) against the spontaneous baseline's
+// (baseline_trace; left out, with a note in the legend, when the result lacks it), the plan's sleep
+// episodes, light segments and the worker's shifts (when known), on the plan's clock. Throws
+// std::invalid_argument when the result has no trace.
+std::string render_plan_svg(const PlanResult& plan);
+
+// The same for worker `worker_id` of a plan document as `vigil optimize` prints it
+// (plan_response.h), decoded by decode_plan_result: its throws, and those above.
 std::string render_plan_svg(const nlohmann::json& plan, const std::string& worker_id);
 
 // The figure of a simulation result (simulation_response.h): its alertness, sleep episodes and

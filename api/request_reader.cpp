@@ -93,18 +93,7 @@ std::optional<IsoTime> Reader::time(const json& v, const std::string& pointer) {
     return std::nullopt;
   try {
     const std::string& text = v.get_ref<const std::string&>();
-    IsoTime t;
-    if (zone_) {
-      const LocalDateTime local = parse_local_date_time(text, true);
-      if (local.offset_minutes)
-        t = {local.local_seconds - *local.offset_minutes * 60.0, *local.offset_minutes};
-      else {
-        const double unix_seconds = zone_->from_local(local.local_seconds, text);
-        t = {unix_seconds, zone_->offset_minutes_at(unix_seconds)};
-      }
-    } else {
-      t = parse_iso_time(text);
-    }
+    const IsoTime t = zone_ ? zone_->parse(text) : parse_iso_time(text);
     if (whole_seconds_ && t.unix_seconds != std::floor(t.unix_seconds)) {
       problems_.add(pointer, "must be a whole second (plans are written to the second)");
       return std::nullopt;

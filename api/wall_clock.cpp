@@ -20,12 +20,6 @@ date::sys_seconds sys_at(double unix_seconds) {
 
 int minutes_of(Seconds offset) { return static_cast<int>(offset.count() / 60); }
 
-std::string offset_text(int minutes) {
-  // format_iso_time's offset, without the date and time.
-  const std::string s = format_iso_time(0.0, minutes);
-  return s.substr(s.size() - 6);
-}
-
 }  // namespace
 
 WallClock WallClock::fixed(int offset_minutes) {
@@ -68,14 +62,22 @@ double WallClock::from_local(double local_seconds, std::string_view text) const 
       return local_seconds - static_cast<double>(info.first.offset.count());
     case date::local_info::nonexistent:
       throw std::invalid_argument("\"" + std::string(text) + "\" does not exist in " + name + ": the clocks jump from " +
-                                  offset_text(minutes_of(info.first.offset)) + " to " +
-                                  offset_text(minutes_of(info.second.offset)) + " then");
+                                  format_utc_offset(minutes_of(info.first.offset)) + " to " +
+                                  format_utc_offset(minutes_of(info.second.offset)) + " then");
     case date::local_info::ambiguous:
     default:
       throw std::invalid_argument("\"" + std::string(text) + "\" happens twice in " + name + " (at " +
-                                  offset_text(minutes_of(info.first.offset)) + " and at " +
-                                  offset_text(minutes_of(info.second.offset)) + "); write it with its offset");
+                                  format_utc_offset(minutes_of(info.first.offset)) + " and at " +
+                                  format_utc_offset(minutes_of(info.second.offset)) + "); write it with its offset");
   }
+}
+
+IsoTime WallClock::parse(std::string_view text) const {
+  if (!zone_) return parse_iso_time(text);
+  const LocalDateTime local = parse_local_date_time(text, true);
+  if (local.offset_minutes) return {local.local_seconds - *local.offset_minutes * 60.0, *local.offset_minutes};
+  const double unix_seconds = from_local(local.local_seconds, text);
+  return {unix_seconds, offset_minutes_at(unix_seconds)};
 }
 
 std::vector<double> WallClock::instants_of_local(double local_seconds) const {

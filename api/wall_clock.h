@@ -13,6 +13,8 @@
 #include <string_view>
 #include <vector>
 
+#include "api/iso_time.h"
+
 namespace date {
 class time_zone;
 }
@@ -40,6 +42,11 @@ class WallClock {
   // The instant of a local wall-clock reading, given as seconds since 1970-01-01T00:00 *local*.
   // Throws std::invalid_argument naming `text` when the reading does not exist or is ambiguous.
   double from_local(double local_seconds, std::string_view text) const;
+
+  // A date-time as a request in this clock writes it: with its offset, or, in a zone, without one
+  // (resolved by from_local; the offset is then the zone's at that instant). A fixed clock needs the
+  // offset (parse_iso_time). Throws std::invalid_argument.
+  IsoTime parse(std::string_view text) const;
 
   // Every instant showing the local reading `local_seconds`, earliest first: one, none (a gap) or
   // two (an overlap).

@@ -1,0 +1,116 @@
+#include "api/plan_result.h"
+
+#include <stdexcept>
+#include <string_view>
+
+#include "api/episode_names.h"
+#include "api/iso_time.h"
+#include "api/plan_request.h"
+
+namespace vigil::api {
+
+namespace {
+
+using nlohmann::json;
+
+constexpr std::string_view kWhat = "a plan document";
+
+const json* present_member_of(const json* object, std::string_view key) {
+  return object ? present_member(*object, key) : nullptr;
+}
+
+const json* worker_named(const json& workers, const std::string& worker_id) {
+  const json* found = nullptr;
+  for (const json& w : workers)
+    if (const json* id = present_member(w, "id"); id && id->is_string() && id->get_ref<const std::string&>() == worker_id)
+      found = &w;
+  return found;
+}
+
+SwitchCause cause_of(const json& episode, std::string_view key) {
+  const json* v = present_member(episode, key);
+  if (!v || !v->is_string()) return SwitchCause::kScheduled;
+  const std::string& name = v->get_ref<const std::string&>();
+  const std::optional<SwitchCause> cause = switch_cause_from_name(name);
+  if (!cause) not_a(kWhat, "unknown switch cause \"" + name + "\"");
+  return *cause;
+}
+
+std::vector<ResultSleepEpisode> episodes_of(const json* list) {
+  std::vector<ResultSleepEpisode> out;
+  if (!list || !list->is_array()) return out;
+  for (const json& e : *list) {
+    const json* kind = present_member(e, "kind");
+    const bool nap = kind && kind->is_string() && kind->get_ref<const std::string&>() == "nap";
+    out.push_back({span_of(e, kWhat), nap ? EpisodeKind::kNap : EpisodeKind::kMain, cause_of(e, "onset_cause"),
+                   cause_of(e, "wake_cause")});
+  }
+  return out;
+}
+
+std::vector<ResultLightSegment> light_of(const json* list) {
+  std::vector<ResultLightSegment> out;
+  if (!list || !list->is_array()) return out;
+  for (const json& l : *list) {
+    const std::optional<double> lux = number_of(present_member(l, "lux"));
+    if (!lux) not_a(kWhat, "a light segment has no lux");
+    out.push_back({span_of(l, kWhat), *lux});
+  }
+  return out;
+}
+
+ResultSummary summary_of(const json* summary) {
+  const auto number = [&](std::string_view key) { return number_of(present_member_of(summary, key)); };
+  return {number("objective"), number("mean_alertness_on_shift"), number("mean_vas_on_shift"),
+          number("sleep_hours"), number("nap_hours")};
+}
+
+WallClock clock_of(const json* timezone, const json& window) {
+  if (timezone && timezone->is_string()) return WallClock::zone(timezone->get_ref<const std::string&>());
+  const json* start = present_member(window, "start");
+  if (!start || !start->is_string()) not_a(kWhat, "its start is not a string");
+  return WallClock::fixed(parse_iso_time(start->get_ref<const std::string&>()).offset_minutes);
+}
+
+PlanObjective objective_of(const json* request) {
+  const json* v = present_member_of(request, "objective");
+  if (!v || !v->is_string()) return PlanObjective::kShiftAlertness;
+  const std::optional<PlanObjective> objective = objective_from_name(v->get_ref<const std::string&>());
+  if (!objective) not_a(kWhat, "unknown objective \"" + v->get<std::string>() + "\"");
+  return *objective;
+}
+
+}  // namespace
+
+PlanResult decode_plan_result(const json& plan, const std::string& worker_id) {
+  const json* workers = present_member(plan, "workers");
+  const json* window = present_member(plan, "window");
+  if (!workers || !workers->is_array() || !window || !window->is_object()) not_a(kWhat, "it has no workers or window");
+  const json* worker = worker_named(*workers, worker_id);
+  if (!worker) throw std::out_of_range("the plan has no worker \"" + worker_id + "\"");
+  const json* request = present_member(plan, "request");
+
+  PlanResult out;
+  out.worker_id = worker_id;
+  out.window = span_of(*window, kWhat);
+  if (!(out.window.end > out.window.start)) not_a(kWhat, "its window is empty");
+  if (const json* hs = present_member_of(present_member_of(request, "horizon"), "start"))
+    out.horizon_start = instant_of(hs, kWhat);
+  out.clock = clock_of(present_member_of(request, "timezone"), *window);
+  out.objective = objective_of(request);
+  out.max_lux = number_of(present_member_of(present_member_of(request, "light"), "max_lux"));
+
+  out.sleep_episodes = episodes_of(present_member(*worker, "sleep_episodes"));
+  if (const json* shifts = present_member(*worker, "shifts")) out.shifts = spans_of(shifts, kWhat);
+  out.light = light_of(present_member(*worker, "light"));
+  if (const json* trace = present_member(*worker, "trace")) out.trace = alertness_samples(*trace, *trace, kWhat);
+  out.summary = summary_of(present_member(*worker, "summary"));
+  const json* spontaneous = present_member_of(present_member(*worker, "baselines"), "spontaneous");
+  const json* baseline_trace = present_member_of(spontaneous, "trace");
+  if (baseline_trace && present_member(*baseline_trace, "alertness"))
+    out.baseline_trace = alertness_samples(*baseline_trace, *baseline_trace, kWhat);
+  out.baseline_summary = summary_of(present_member_of(spontaneous, "summary"));
+  return out;
+}
+
+}  // namespace vigil::api
