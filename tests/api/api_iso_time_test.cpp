@@ -37,6 +37,19 @@ TEST_CASE("format_iso_time writes the offset's local time, seconds always, never
   CHECK(format_iso_time(1772409599.6, 0) == "2026-03-02T00:00:00+00:00");
 }
 
+TEST_CASE("local_reading and format_utc_offset: the parts format_iso_time writes", "[api][iso_time]") {
+  const vigil::api::LocalReading morning = vigil::api::local_reading(1772434800.0, -270);  // 02:30 local
+  CHECK(morning.day == 20514);                                                              // 2026-03-02
+  CHECK(morning.second_of_day == 2 * 3600 + 30 * 60);
+  const vigil::api::LocalReading before_1970 = vigil::api::local_reading(-1.0, 0);
+  CHECK(before_1970.day == -1);
+  CHECK(before_1970.second_of_day == 86399);
+  CHECK(vigil::api::local_reading(1772409599.6, 0).second_of_day == 0);  // rounded into the next day
+  CHECK(vigil::api::format_utc_offset(60) == "+01:00");
+  CHECK(vigil::api::format_utc_offset(-270) == "-04:30");
+  CHECK(vigil::api::format_utc_offset(0) == "+00:00");
+}
+
 TEST_CASE("ISO date-times round-trip", "[api][iso_time]") {
   for (const std::string s : {"2026-03-02T08:00:00+01:00", "2026-12-31T23:59:59-11:00", "2000-02-29T00:00:00+14:00",
                               "2026-07-01T12:34:56+05:45", "1999-01-01T00:00:00+00:00"}) {

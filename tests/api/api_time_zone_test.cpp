@@ -86,6 +86,19 @@ TEST_CASE("WallClock knows Europe/Berlin's switches", "[api][timezone]") {
   CHECK(fixed.changes(0, 1e10).empty());
 }
 
+TEST_CASE("WallClock::parse reads a request's date-times: offsets optional only in a zone", "[api][timezone]") {
+  const WallClock berlin = WallClock::zone("Europe/Berlin");
+  const vigil::api::IsoTime local = berlin.parse("2026-03-29T03:30:00");  // just after spring-forward
+  CHECK(local.unix_seconds == vigil::api::parse_iso_time("2026-03-29T03:30:00+02:00").unix_seconds);
+  CHECK(local.offset_minutes == 120);
+  const vigil::api::IsoTime written = berlin.parse("2026-03-29T01:30:00+05:00");  // a written offset wins
+  CHECK(written.unix_seconds == vigil::api::parse_iso_time("2026-03-29T01:30:00+05:00").unix_seconds);
+  CHECK(written.offset_minutes == 300);
+  CHECK_THROWS_WITH(berlin.parse("2026-03-29T02:30:00"), Catch::Contains("does not exist in Europe/Berlin"));
+  CHECK_THROWS_WITH(WallClock::fixed(60).parse("2026-03-29T02:30:00"), Catch::Contains("missing UTC offset"));
+  CHECK(WallClock::fixed(60).parse("2026-03-29T02:30:00Z").offset_minutes == 0);
+}
+
 TEST_CASE("the wall clock's jumps move the daily light pattern in real time", "[core][timezone]") {
   const std::vector<vigil::ClockChange> spring = {{14.0, 1.0}};  // clock reads 12:00 at t = 0
   CHECK(vigil::wall_clock_hour(12.0, spring, 13.99) == Approx(1.99));
