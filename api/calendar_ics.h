@@ -4,8 +4,9 @@
 // VEVENT per
 //   - sleep episode:       SUMMARY "Sleep" (kind main) or "Nap" (kind nap), TRANSP OPAQUE;
 //   - bright-light block:  SUMMARY "Bright light (N lux)": a maximal stretch of the plan's light
-//                          at or above kBrightLightFraction of the plan's max_lux while awake
-//                          (outside the sleep episodes); N is the stretch's time-weighted mean lux,
+//                          at or above kBrightLightFraction of the plan's max_lux (without it,
+//                          of the brightest segment's lux) while awake (outside the sleep
+//                          episodes); N is the stretch's time-weighted mean lux,
 //                          rounded; TRANSP TRANSPARENT;
 //   - light-avoidance block: SUMMARY "Avoid light: dim light / blue-blocking glasses": a maximal
 //                          stretch of 0 lux while awake and not in a shift; TRANSP TRANSPARENT.

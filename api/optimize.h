@@ -40,9 +40,10 @@ struct WorkerHooks {
   // Polled between iterations; once true the run stops with its best plan so far (already true at
   // the start: the first plan at once), saying "cancelled" in optimizer.termination and warnings.
   const std::atomic<bool>* cancel = nullptr;
-  // When true, a cancelled run does not finish its plan: plan_worker throws PlanCancelled as soon as
-  // it sees the cancel flag (before the optimizer, or right after it), skipping the baselines and
-  // the trace. For a service that discards cancelled work.
+  // When true, a cancelled run does not finish its plan: plan_worker throws PlanCancelled when it
+  // finds the cancel flag set (it looks before the optimizer, right after it and between the
+  // baselines), skipping whatever remains of the baselines and the traces. For a service that
+  // discards cancelled work.
   bool abandon_on_cancel = false;
 };
 

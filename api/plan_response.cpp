@@ -181,13 +181,6 @@ json render_plan_episodes(const PlanRequest& request, const std::vector<PlannedE
   return out;
 }
 
-json render_plan_response(const PlanRequest& request, const std::vector<WorkerPlan>& plans) {
-  json workers = json::array();
-  for (std::size_t i = 0; i < plans.size() && i < request.workers.size(); ++i)
-    workers.push_back(render_worker_plan(request, request.workers[i], plans[i]));
-  return render_plan_response(request, std::move(workers));
-}
-
 json render_plan_response(const PlanRequest& request, json workers) {
   const auto absolute = [&](double unix_seconds) { return request.clock.format(unix_seconds); };
   json out = {{"workers", std::move(workers)},

@@ -74,9 +74,7 @@ nlohmann::json render_plan_episodes(const PlanRequest& request, const std::vecto
 // One worker's object of the response's "workers" array.
 nlohmann::json render_worker_plan(const PlanRequest& request, const PlanWorker& worker, const WorkerPlan& plan);
 
-// The response for `request`; plans[i] belongs to request.workers[i].
-nlohmann::json render_plan_response(const PlanRequest& request, const std::vector<WorkerPlan>& plans);
-// The same from the workers' rendered objects (render_worker_plan), in request order.
+// The response for `request` from its workers' objects (render_worker_plan), in request order.
 nlohmann::json render_plan_response(const PlanRequest& request, nlohmann::json workers);
 
 }  // namespace vigil::api

@@ -15,15 +15,12 @@ using nlohmann::json;
 
 constexpr std::string_view kWhat = "a plan document";
 
-const json* present_member_of(const json* object, std::string_view key) {
-  return object ? present_member(*object, key) : nullptr;
-}
-
 const json* worker_named(const json& workers, const std::string& worker_id) {
   const json* found = nullptr;
-  for (const json& w : workers)
-    if (const json* id = present_member(w, "id"); id && id->is_string() && id->get_ref<const std::string&>() == worker_id)
-      found = &w;
+  for (const json& w : workers) {
+    const json* id = present_member(w, "id");
+    if (id && id->is_string() && id->get_ref<const std::string&>() == worker_id) found = &w;
+  }
   return found;
 }
 
@@ -60,7 +57,7 @@ std::vector<ResultLightSegment> light_of(const json* list) {
 }
 
 ResultSummary summary_of(const json* summary) {
-  const auto number = [&](std::string_view key) { return number_of(present_member_of(summary, key)); };
+  const auto number = [&](std::string_view key) { return number_of(present_member(summary, key)); };
   return {number("objective"), number("mean_alertness_on_shift"), number("mean_vas_on_shift"),
           number("sleep_hours"), number("nap_hours")};
 }
@@ -73,7 +70,7 @@ WallClock clock_of(const json* timezone, const json& window) {
 }
 
 PlanObjective objective_of(const json* request) {
-  const json* v = present_member_of(request, "objective");
+  const json* v = present_member(request, "objective");
   if (!v || !v->is_string()) return PlanObjective::kShiftAlertness;
   const std::optional<PlanObjective> objective = objective_from_name(v->get_ref<const std::string&>());
   if (!objective) not_a(kWhat, "unknown objective \"" + v->get<std::string>() + "\"");
@@ -94,22 +91,22 @@ PlanResult decode_plan_result(const json& plan, const std::string& worker_id) {
   out.worker_id = worker_id;
   out.window = span_of(*window, kWhat);
   if (!(out.window.end > out.window.start)) not_a(kWhat, "its window is empty");
-  if (const json* hs = present_member_of(present_member_of(request, "horizon"), "start"))
+  if (const json* hs = present_member(present_member(request, "horizon"), "start"))
     out.horizon_start = instant_of(hs, kWhat);
-  out.clock = clock_of(present_member_of(request, "timezone"), *window);
+  out.clock = clock_of(present_member(request, "timezone"), *window);
   out.objective = objective_of(request);
-  out.max_lux = number_of(present_member_of(present_member_of(request, "light"), "max_lux"));
+  out.max_lux = number_of(present_member(present_member(request, "light"), "max_lux"));
 
   out.sleep_episodes = episodes_of(present_member(*worker, "sleep_episodes"));
   if (const json* shifts = present_member(*worker, "shifts")) out.shifts = spans_of(shifts, kWhat);
   out.light = light_of(present_member(*worker, "light"));
   if (const json* trace = present_member(*worker, "trace")) out.trace = alertness_samples(*trace, *trace, kWhat);
   out.summary = summary_of(present_member(*worker, "summary"));
-  const json* spontaneous = present_member_of(present_member(*worker, "baselines"), "spontaneous");
-  const json* baseline_trace = present_member_of(spontaneous, "trace");
+  const json* spontaneous = present_member(present_member(*worker, "baselines"), "spontaneous");
+  const json* baseline_trace = present_member(spontaneous, "trace");
   if (baseline_trace && present_member(*baseline_trace, "alertness"))
     out.baseline_trace = alertness_samples(*baseline_trace, *baseline_trace, kWhat);
-  out.baseline_summary = summary_of(present_member_of(spontaneous, "summary"));
+  out.baseline_summary = summary_of(present_member(spontaneous, "summary"));
   return out;
 }
 

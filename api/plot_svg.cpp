@@ -203,11 +203,60 @@ class Svg {
   std::string out_;
 };
 
-std::string render(const Figure& f) {
-  const double plot_w = kWidth - kLeft - kRight;
-  const double span = std::max(f.t1 - f.t0, 1.0);
-  const auto X = [&](double t) { return kLeft + (std::clamp(t, f.t0, f.t1) - f.t0) / span * plot_w; };
+// Where things go: the time and alertness axes and the rows under the plot [px].
+struct Layout {
+  double t0 = 0.0, t1 = 0.0, span = 1.0;  // the time axis [unix s]
+  double plot_w = kWidth - kLeft - kRight;
+  double lo = 0.0, hi = 1.0, ystep = 1.0;  // the alertness axis and its grid step
+  double y_top = kTop, y_bottom = kTop + kPlotHeight;
+  double shift_y = 0.0, strip_h = 12, light_y = 0.0, tick_y = 0.0, day_y = 0.0, legend_y = 0.0;
+  double height = 0.0;  // of the whole figure
 
+  double X(double t) const { return kLeft + (std::clamp(t, t0, t1) - t0) / span * plot_w; }
+  double Y(double v) const { return y_bottom - (v - lo) / (hi - lo) * kPlotHeight; }
+};
+
+// The legend's swatches, in rows.
+struct LegendEntry {
+  std::string kind;  // "line", "rect"
+  std::string color;
+  std::string dash;
+  double opacity = 1.0;
+  std::string label;
+};
+
+double entry_width(const LegendEntry& e) { return 34.0 + 6.4 * static_cast<double>(e.label.size()) + 18.0; }
+
+std::vector<LegendEntry> legend_entries(const Figure& f) {
+  std::vector<LegendEntry> entries;
+  for (const Series& s : f.series) entries.push_back({"line", s.color, s.dash, 1.0, s.label});
+  entries.push_back({"rect", kSleepColor, "", 0.35, "sleep"});
+  if (std::any_of(f.sleep.begin(), f.sleep.end(), [](const Band& b) { return b.nap; }))
+    entries.push_back({"rect", kNapColor, "", 0.45, "nap"});
+  if (f.show_shifts) entries.push_back({"rect", kShiftColor, "", 1.0, "shift"});
+  entries.push_back({"rect", kLightColor, "", 0.8,
+                     "light (deeper red = brighter; max " + fixed(f.max_lux, 0) + " lux)"});
+  return entries;
+}
+
+int legend_rows(const std::vector<LegendEntry>& entries) {
+  int rows = 1;
+  double x = kLeft;
+  for (const LegendEntry& e : entries) {
+    if (x + entry_width(e) > kWidth - kRight && x > kLeft) {
+      ++rows;
+      x = kLeft;
+    }
+    x += entry_width(e);
+  }
+  return rows;
+}
+
+Layout layout_of(const Figure& f, int legend_row_count) {
+  Layout g;
+  g.t0 = f.t0;
+  g.t1 = f.t1;
+  g.span = std::max(f.t1 - f.t0, 1.0);
   // Vertical range: every value drawn, and 0.
   double lo = 0.0, hi = 0.0;
   for (const Series& s : f.series)
@@ -217,73 +266,46 @@ std::string render(const Figure& f) {
         hi = std::max(hi, *v);
       }
   if (hi - lo < 1e-9) hi = lo + 1.0;
-  const double ystep = nice_step(hi - lo, 6);
-  lo = std::floor(lo / ystep - 1e-9) * ystep;
-  hi = std::ceil(hi / ystep + 1e-9) * ystep;
-  const double y_top = kTop, y_bottom = kTop + kPlotHeight;
-  const auto Y = [&](double v) { return y_bottom - (v - lo) / (hi - lo) * kPlotHeight; };
+  g.ystep = nice_step(hi - lo, 6);
+  g.lo = std::floor(lo / g.ystep - 1e-9) * g.ystep;
+  g.hi = std::ceil(hi / g.ystep + 1e-9) * g.ystep;
+  g.shift_y = g.y_bottom + 8;
+  g.light_y = g.shift_y + g.strip_h + 5;
+  g.tick_y = g.light_y + g.strip_h + 16;
+  g.day_y = g.tick_y + 15;
+  g.legend_y = g.day_y + 28;
+  g.height = g.legend_y + legend_row_count * 20 + static_cast<int>(f.notes.size()) * 16 + 12;
+  return g;
+}
 
-  const double shift_y = y_bottom + 8, strip_h = 12;
-  const double light_y = shift_y + strip_h + 5;
-  const double tick_y = light_y + strip_h + 16;
-  const double day_y = tick_y + 15;
-  const double legend_y = day_y + 28;
-
-  // The legend: swatches in rows.
-  struct Entry {
-    std::string kind;  // "line", "rect"
-    std::string color;
-    std::string dash;
-    double opacity = 1.0;
-    std::string label;
-  };
-  std::vector<Entry> entries;
-  for (const Series& s : f.series) entries.push_back({"line", s.color, s.dash, 1.0, s.label});
-  entries.push_back({"rect", kSleepColor, "", 0.35, "sleep"});
-  if (std::any_of(f.sleep.begin(), f.sleep.end(), [](const Band& b) { return b.nap; }))
-    entries.push_back({"rect", kNapColor, "", 0.45, "nap"});
-  if (f.show_shifts) entries.push_back({"rect", kShiftColor, "", 1.0, "shift"});
-  entries.push_back({"rect", kLightColor, "", 0.8,
-                     "light (deeper red = brighter; max " + fixed(f.max_lux, 0) + " lux)"});
-  const auto entry_width = [](const Entry& e) { return 34.0 + 6.4 * static_cast<double>(e.label.size()) + 18.0; };
-  int rows = 1;
-  {
-    double x = kLeft;
-    for (const Entry& e : entries) {
-      if (x + entry_width(e) > kWidth - kRight && x > kLeft) {
-        ++rows;
-        x = kLeft;
-      }
-      x += entry_width(e);
-    }
-  }
-  int note_rows = static_cast<int>(f.notes.size());
-  const double height = legend_y + rows * 20 + note_rows * 16 + 12;
-
-  Svg svg;
+void draw_header(Svg& svg, const Figure& f, const Layout& g) {
   svg.raw("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
   svg.raw("<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" + px(kWidth) + "\" height=\"" +
-          px(height) + "\" viewBox=\"0 0 " + px(kWidth) + " " + px(height) + "\" " + kFont + ">\n");
+          px(g.height) + "\" viewBox=\"0 0 " + px(kWidth) + " " + px(g.height) + "\" " + kFont + ">\n");
   svg.raw("<title>" + escape(f.title) + "</title>\n");
   svg.raw("<desc>" + escape(f.subtitle + "; " + f.period) +
           ". Alertness is the model's A = (1 - beta)(H+ - H); sleep is shaded green, light is the red band, "
           "shifts are blue.</desc>\n");
-  svg.rect(0, 0, kWidth, height, "background", "#ffffff");
+  svg.rect(0, 0, kWidth, g.height, "background", "#ffffff");
   svg.text(kLeft, 26, "title", f.title, "start", 16, "font-weight=\"bold\"");
   svg.text(kLeft, 46, "subtitle", f.subtitle, "start", 12, "fill=\"#333333\"");
   svg.text(kLeft, 64, "period", f.period, "start", 12, "fill=\"#333333\"");
+}
 
+void draw_frame_and_sleep(Svg& svg, const Figure& f, const Layout& g) {
   // Plot frame and sleep shading (behind everything else).
-  svg.rect(kLeft, y_top, plot_w, kPlotHeight, "frame", "#ffffff", "stroke=\"#9e9e9e\" stroke-width=\"1\"");
+  svg.rect(kLeft, g.y_top, g.plot_w, kPlotHeight, "frame", "#ffffff", "stroke=\"#9e9e9e\" stroke-width=\"1\"");
   for (const Band& b : f.sleep) {
     if (b.end <= f.t0 || b.start >= f.t1) continue;
-    svg.rect(X(b.start), y_top, X(b.end) - X(b.start), kPlotHeight, b.nap ? "sleep nap" : "sleep main",
+    svg.rect(g.X(b.start), g.y_top, g.X(b.end) - g.X(b.start), kPlotHeight, b.nap ? "sleep nap" : "sleep main",
              b.nap ? kNapColor : kSleepColor, b.nap ? "fill-opacity=\"0.45\"" : "fill-opacity=\"0.35\"");
   }
+}
 
+void draw_clock_axis(Svg& svg, const Figure& f, const Layout& g) {
   // Clock ticks: grid lines, labels every 6 h (fewer when crowded), day labels at midnight.
   const std::vector<Tick> ticks = clock_ticks(f.clock, f.t0, f.t1);
-  const double px_per_hour = plot_w / (span / 3600.0);
+  const double px_per_hour = g.plot_w / (g.span / 3600.0);
   const int label_every_hours = px_per_hour * 6 >= 36 ? 6 : px_per_hour * 12 >= 36 ? 12 : 24;
   const bool grid_6h = px_per_hour * 6 >= 10;
   const double px_per_day = px_per_hour * 24;
@@ -294,46 +316,50 @@ std::string render(const Figure& f) {
     double first_label_x = kWidth;
     for (const Tick& t : ticks)
       if (t.local.hour == 0 && t.local.day % day_every == 0) {
-        first_label_x = X(t.t);
+        first_label_x = g.X(t.t);
         break;
       }
     if (!first_is_midnight && first_label_x - kLeft >= 78)
-      svg.text(kLeft + 2, day_y, "day-label", day_label(local_of(f.clock, f.t0).day), "start", 11, "fill=\"#212121\"");
+      svg.text(kLeft + 2, g.day_y, "day-label", day_label(local_of(f.clock, f.t0).day), "start", 11, "fill=\"#212121\"");
   }
   for (const Tick& t : ticks) {
-    const double x = X(t.t);
+    const double x = g.X(t.t);
     const bool midnight = t.local.hour == 0;
     if (grid_6h || midnight)
-      svg.line(x, y_top, x, y_bottom, midnight ? "grid day" : "grid", midnight ? "#bdbdbd" : "#e0e0e0",
+      svg.line(x, g.y_top, x, g.y_bottom, midnight ? "grid day" : "grid", midnight ? "#bdbdbd" : "#e0e0e0",
                "stroke-width=\"1\"");
-    svg.line(x, y_bottom, x, light_y + strip_h + 3, "tick", "#616161", "stroke-width=\"1\"");
+    svg.line(x, g.y_bottom, x, g.light_y + g.strip_h + 3, "tick", "#616161", "stroke-width=\"1\"");
     if (t.local.hour % label_every_hours == 0)
-      svg.text(x, tick_y, "tick-x", two_digits(t.local.hour) + ":00", "middle", 10, "fill=\"#424242\"");
+      svg.text(x, g.tick_y, "tick-x", two_digits(t.local.hour) + ":00", "middle", 10, "fill=\"#424242\"");
     // The last day label would run off the right edge when its day has barely begun.
     if (midnight && t.local.day % day_every == 0 && x <= kWidth - kRight - 60)
-      svg.text(x + 2, day_y, "day-label", day_label(t.local.day), "start", 11, "fill=\"#212121\"");
+      svg.text(x + 2, g.day_y, "day-label", day_label(t.local.day), "start", 11, "fill=\"#212121\"");
   }
-  svg.text(kWidth - kRight, day_y + 15, "clock-note", "local time (" + clock_label(f.clock, f.t0, f.t1) + ")", "end",
+  svg.text(kWidth - kRight, g.day_y + 15, "clock-note", "local time (" + clock_label(f.clock, f.t0, f.t1) + ")", "end",
            10, "fill=\"#616161\"");
+}
 
+void draw_alertness_axis(Svg& svg, const Figure& f, const Layout& g) {
   // Horizontal grid and the alertness axis.
-  for (double v = lo; v <= hi + ystep * 1e-6; v += ystep) {
-    const double y = Y(v);
-    if (std::fabs(v) > ystep * 1e-6) svg.line(kLeft, y, kLeft + plot_w, y, "grid", "#eeeeee", "stroke-width=\"1\"");
-    svg.text(kLeft - 6, y + 3.5, "tick-y", fixed(std::fabs(v) < ystep * 1e-6 ? 0.0 : v, ystep < 1 ? 1 : 0), "end", 10,
+  for (double v = g.lo; v <= g.hi + g.ystep * 1e-6; v += g.ystep) {
+    const double y = g.Y(v);
+    if (std::fabs(v) > g.ystep * 1e-6) svg.line(kLeft, y, kLeft + g.plot_w, y, "grid", "#eeeeee", "stroke-width=\"1\"");
+    svg.text(kLeft - 6, y + 3.5, "tick-y", fixed(std::fabs(v) < g.ystep * 1e-6 ? 0.0 : v, g.ystep < 1 ? 1 : 0), "end", 10,
              "fill=\"#424242\"");
   }
-  svg.raw("<text class=\"axis-title\" x=\"16\" y=\"" + px(y_top + kPlotHeight / 2) +
-          "\" font-size=\"11\" text-anchor=\"middle\" transform=\"rotate(-90 16 " + px(y_top + kPlotHeight / 2) +
+  svg.raw("<text class=\"axis-title\" x=\"16\" y=\"" + px(g.y_top + kPlotHeight / 2) +
+          "\" font-size=\"11\" text-anchor=\"middle\" transform=\"rotate(-90 16 " + px(g.y_top + kPlotHeight / 2) +
           ")\">alertness A (model)</text>\n");
-  svg.line(kLeft, Y(0), kLeft + plot_w, Y(0), "zero", "#424242", "stroke-width=\"1\" stroke-dasharray=\"4 3\"");
+  svg.line(kLeft, g.Y(0), kLeft + g.plot_w, g.Y(0), "zero", "#424242", "stroke-width=\"1\" stroke-dasharray=\"4 3\"");
   if (f.horizon_start && *f.horizon_start > f.t0 && *f.horizon_start < f.t1) {
-    const double x = X(*f.horizon_start);
-    svg.line(x, y_top, x, y_bottom, "horizon-start", "#6a1b9a", "stroke-width=\"1.5\" stroke-dasharray=\"6 3\"");
-    svg.text(x + 4, y_top + 12, "horizon-label", "horizon starts (preparation before)", "start", 10,
+    const double x = g.X(*f.horizon_start);
+    svg.line(x, g.y_top, x, g.y_bottom, "horizon-start", "#6a1b9a", "stroke-width=\"1.5\" stroke-dasharray=\"6 3\"");
+    svg.text(x + 4, g.y_top + 12, "horizon-label", "horizon starts (preparation before)", "start", 10,
              "fill=\"#6a1b9a\"");
   }
+}
 
+void draw_traces(Svg& svg, const Figure& f, const Layout& g) {
   // Alertness traces: one polyline per run of numbers.
   for (const Series& s : f.series) {
     std::string points;
@@ -352,30 +378,33 @@ std::string render(const Figure& f) {
         continue;
       }
       if (!points.empty()) points += ' ';
-      points += px(X(t)) + "," + px(Y(*values[i]));
+      points += px(g.X(t)) + "," + px(g.Y(*values[i]));
     }
     flush();
   }
+}
 
+void draw_strips(Svg& svg, const Figure& f, const Layout& g) {
   // Shift and light strips under the plot.
-  svg.text(kLeft - 6, shift_y + 10, "strip-label", "shifts", "end", 10, "fill=\"#424242\"");
-  svg.rect(kLeft, shift_y, plot_w, strip_h, "strip", "#f5f5f5");
+  svg.text(kLeft - 6, g.shift_y + 10, "strip-label", "shifts", "end", 10, "fill=\"#424242\"");
+  svg.rect(kLeft, g.shift_y, g.plot_w, g.strip_h, "strip", "#f5f5f5");
   for (const Band& b : f.shifts) {
     if (b.end <= f.t0 || b.start >= f.t1) continue;
-    svg.rect(X(b.start), shift_y, X(b.end) - X(b.start), strip_h, "shift", kShiftColor);
+    svg.rect(g.X(b.start), g.shift_y, g.X(b.end) - g.X(b.start), g.strip_h, "shift", kShiftColor);
   }
-  svg.text(kLeft - 6, light_y + 10, "strip-label", "light", "end", 10, "fill=\"#424242\"");
-  svg.rect(kLeft, light_y, plot_w, strip_h, "strip", "#f5f5f5");
+  svg.text(kLeft - 6, g.light_y + 10, "strip-label", "light", "end", 10, "fill=\"#424242\"");
+  svg.rect(kLeft, g.light_y, g.plot_w, g.strip_h, "strip", "#f5f5f5");
   for (const LightBand& l : f.light) {
     if (l.lux <= 0 || l.end <= f.t0 || l.start >= f.t1) continue;
     const double opacity = f.max_lux > 0 ? std::clamp(l.lux / f.max_lux, 0.08, 1.0) : 1.0;
-    svg.rect(X(l.start), light_y, X(l.end) - X(l.start), strip_h, "light", kLightColor,
+    svg.rect(g.X(l.start), g.light_y, g.X(l.end) - g.X(l.start), g.strip_h, "light", kLightColor,
              "fill-opacity=\"" + fixed(opacity, 3) + "\"");
   }
+}
 
-  // Legend.
-  double x = kLeft, y = legend_y;
-  for (const Entry& e : entries) {
+void draw_legend(Svg& svg, const Figure& f, const Layout& g, const std::vector<LegendEntry>& entries) {
+  double x = kLeft, y = g.legend_y;
+  for (const LegendEntry& e : entries) {
     if (x + entry_width(e) > kWidth - kRight && x > kLeft) {
       x = kLeft;
       y += 20;
@@ -392,6 +421,19 @@ std::string render(const Figure& f) {
     y += 16;
     svg.text(kLeft, y, "legend-note", note, "start", 10, "fill=\"#616161\"");
   }
+}
+
+std::string render(const Figure& f) {
+  const std::vector<LegendEntry> entries = legend_entries(f);
+  const Layout g = layout_of(f, legend_rows(entries));
+  Svg svg;
+  draw_header(svg, f, g);
+  draw_frame_and_sleep(svg, f, g);
+  draw_clock_axis(svg, f, g);
+  draw_alertness_axis(svg, f, g);
+  draw_traces(svg, f, g);
+  draw_strips(svg, f, g);
+  draw_legend(svg, f, g, entries);
   svg.raw("</svg>\n");
   return std::move(svg.str());
 }
@@ -494,8 +536,10 @@ std::string render_simulation_svg(const json& result, const json& request) {
   if (!timezone && request.is_object()) timezone = present_member(request, "timezone");
 
   Figure f;
-  if (timezone && timezone->is_string()) f.clock = WallClock::zone(timezone->get_ref<const std::string&>());
-  else if (start->is_string()) f.clock = WallClock::fixed(parse_iso_time(start->get_ref<const std::string&>()).offset_minutes);
+  if (timezone && timezone->is_string())
+    f.clock = WallClock::zone(timezone->get_ref<const std::string&>());
+  else if (start->is_string())
+    f.clock = WallClock::fixed(parse_iso_time(start->get_ref<const std::string&>()).offset_minutes);
   f.t0 = instant_of(start, what);
   f.t1 = instant_of(present_member(result, "end"), what);
   if (!(f.t1 > f.t0)) not_a(what, "its horizon is empty");
@@ -522,7 +566,7 @@ std::string render_simulation_svg(const json& result, const json& request) {
 
   const json* model = present_member(result, "model");
   const json* summary = present_member(result, "summary");
-  const auto number = [&](std::string_view key) { return number_of(summary ? present_member(*summary, key) : nullptr); };
+  const auto number = [&](std::string_view key) { return number_of(present_member(summary, key)); };
   f.title = "vigil simulation: " + (model && model->is_string() ? model->get<std::string>() : std::string("model"));
   f.subtitle = "cumulative alertness " + figure_number(number("cumulative_alertness"), 2) + " alertness h; ";
   if (const auto mean = number("mean_alertness_on_shift")) f.subtitle += "mean A on shift " + fixed(*mean, 2) + "; ";

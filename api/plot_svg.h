@@ -8,7 +8,8 @@
 // Elements carry a class naming what they draw, so that tests and style sheets can find them:
 //   rect.sleep.main / rect.sleep.nap   one per sleep episode (nap: kind "nap")
 //   rect.shift                         one per shift
-//   rect.light                         one per light segment with lux > 0 (fill-opacity = lux / max)
+//   rect.light                         one per light segment with lux > 0 (fill-opacity lux / max,
+//                                      at least 0.08)
 //   polyline.trace.plan                the plan's (or the simulation's) alertness
 //   polyline.trace.baseline            the spontaneous baseline's alertness (plans with its trace)
 //   text.tick-x / text.day-label       clock-time tick labels ("06:00") and day labels ("Tue 03 Mar")

@@ -19,6 +19,10 @@ const json* present_member(const json& object, std::string_view key) {
   return it == object.end() || it->is_null() ? nullptr : &*it;
 }
 
+const json* present_member(const json* object, std::string_view key) {
+  return object ? present_member(*object, key) : nullptr;
+}
+
 std::optional<double> number_of(const json* v) {
   if (!v || !v->is_number()) return std::nullopt;
   return v->get<double>();

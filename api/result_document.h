@@ -35,6 +35,8 @@ struct AlertnessSamples {
 // The member `key` of `object`; nullptr when `object` is not an object or the member is absent or
 // null.
 const nlohmann::json* present_member(const nlohmann::json& object, std::string_view key);
+// The same of `*object`; nullptr also when `object` is (so that lookups chain).
+const nlohmann::json* present_member(const nlohmann::json* object, std::string_view key);
 
 // A number, or nullopt for anything else (nullptr included).
 std::optional<double> number_of(const nlohmann::json* v);

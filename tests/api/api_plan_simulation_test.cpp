@@ -39,7 +39,8 @@ json zoned_request() {
 
 // What a user does with a plan document: a simulate request over its window with the worker's
 // shifts, habitual light and tau, and the plan's light and sleep as the plan response writes them.
-json simulate_request_from_document(const json& plan_request, const PlanRequest& request, const PlanSchedule& schedule) {
+json simulate_request_from_document(const json& plan_request, const PlanRequest& request,
+                                    const PlanSchedule& schedule) {
   const vigil::api::PlanWorker& worker = request.workers.front();
   const json& w = plan_request["workers"][0];
   return {{"timezone", plan_request["timezone"]},
@@ -73,8 +74,9 @@ TEST_CASE("plan_simulation is the simulation read back from the plan document, b
   const PlanSchedule schedule = vigil::spontaneous_schedule(problem);
   REQUIRE_FALSE(schedule.episodes.empty());
   const auto off_whole_second = [](double hours) { return hours * 3600.0 != std::round(hours * 3600.0); };
-  CHECK(std::any_of(schedule.episodes.begin(), schedule.episodes.end(),
-                    [&](const vigil::PlannedEpisode& e) { return off_whole_second(e.onset) || off_whole_second(e.wake); }));
+  CHECK(std::any_of(schedule.episodes.begin(), schedule.episodes.end(), [&](const vigil::PlannedEpisode& e) {
+    return off_whole_second(e.onset) || off_whole_second(e.wake);
+  }));
 
   const SimulationRequest typed = vigil::api::plan_simulation(request, request.workers.front(), schedule);
   const SimulationRequest read =
