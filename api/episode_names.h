@@ -1,6 +1,6 @@
 // The wire names of a planned sleep episode's kind ("main", "nap") and switch causes ("scheduled",
 // "comfort_limit", "shift_end", "shift_start", "window_start", "window_end"), written by the plan
-// response and read back by the plan result's decoder.
+// response; the plan result's decoder reads the causes back.
 #pragma once
 
 #include <optional>
