@@ -4,8 +4,9 @@
 // VEVENT per
 //   - sleep episode:       SUMMARY "Sleep" (kind main) or "Nap" (kind nap), TRANSP OPAQUE;
 //   - bright-light block:  SUMMARY "Bright light (N lux)": a maximal stretch of the plan's light
-//                          at or above kBrightLightFraction of the plan's max_lux while awake
-//                          (outside the sleep episodes); N is the stretch's time-weighted mean lux,
+//                          at or above kBrightLightFraction of the plan's max_lux (without it,
+//                          of the brightest segment's lux) while awake (outside the sleep
+//                          episodes); N is the stretch's time-weighted mean lux,
 //                          rounded; TRANSP TRANSPARENT;
 //   - light-avoidance block: SUMMARY "Avoid light: dim light / blue-blocking glasses": a maximal
 //                          stretch of 0 lux while awake and not in a shift; TRANSP TRANSPARENT.
@@ -25,15 +26,20 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/plan_result.h"
+
 namespace vigil::api {
 
 inline constexpr double kBrightLightFraction = 0.5;
 inline constexpr double kMinLightEventMinutes = 5.0;
 
-// `plan` is a plan document as `vigil optimize` prints it (plan_response.h); the light-avoidance
-// blocks use the worker's "shifts" when the document has them. `dtstamp_unix` is the DTSTAMP (the
-// time the calendar is produced); default: now. A service may pass the plan's finish time to keep
-// the file byte-identical across downloads. Throws std::out_of_range for an unknown worker and
+// The calendar of one worker's plan; the light-avoidance blocks leave out the worker's shifts when
+// they are known. `dtstamp_unix` is the DTSTAMP (the time the calendar is produced); default: now.
+// A service may pass the plan's finish time to keep the file byte-identical across downloads.
+std::string render_plan_ics(const PlanResult& plan, std::optional<double> dtstamp_unix = std::nullopt);
+
+// The same for worker `worker_id` of a plan document as `vigil optimize` prints it
+// (plan_response.h), decoded by decode_plan_result: std::out_of_range for an unknown worker,
 // std::invalid_argument when the document is not a plan.
 std::string render_plan_ics(const nlohmann::json& plan, const std::string& worker_id,
                             std::optional<double> dtstamp_unix = std::nullopt);

@@ -1,6 +1,7 @@
 // The optimize operation end to end: JSON plan request -> validated PlanProblems -> core optimizer
-// and baselines -> the plan's trace through the simulate operation -> JSON plan response. Shared by
-// the CLI and the HTTP service's plan jobs (which need the progress and cancel hooks).
+// and baselines -> the traces, core simulations of the typed schedules (plan_simulation.h) -> JSON
+// plan response. Shared by the CLI and the HTTP service's plan jobs (which need the progress and
+// cancel hooks).
 //
 // The operation comes in three steps so that a service can plan the workers of one roster in
 // parallel: prepare_optimization (validation, once), plan_worker (one per worker, independent of
@@ -39,9 +40,10 @@ struct WorkerHooks {
   // Polled between iterations; once true the run stops with its best plan so far (already true at
   // the start: the first plan at once), saying "cancelled" in optimizer.termination and warnings.
   const std::atomic<bool>* cancel = nullptr;
-  // When true, a cancelled run does not finish its plan: plan_worker throws PlanCancelled as soon as
-  // it sees the cancel flag (before the optimizer, or right after it), skipping the baselines and
-  // the trace. For a service that discards cancelled work.
+  // When true, a cancelled run does not finish its plan: plan_worker throws PlanCancelled when it
+  // finds the cancel flag set (it looks before the optimizer, right after it and between the
+  // baselines), skipping whatever remains of the baselines and the traces. For a service that
+  // discards cancelled work.
   bool abandon_on_cancel = false;
 };
 

@@ -2,16 +2,17 @@
 
 #include <algorithm>
 #include <cctype>
-#include <set>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <optional>
-#include <stdexcept>
+#include <set>
 #include <string_view>
 #include <vector>
 
 #include "api/iso_time.h"
+#include "api/plan_result.h"
+#include "api/result_document.h"
 #include "api/wall_clock.h"
 
 namespace vigil::api {
@@ -23,9 +24,7 @@ using nlohmann::json;
 // ---- Figure model ---------------------------------------------------------------------------
 
 struct Series {
-  std::vector<std::optional<double>> values;  // sample i at start + i * step
-  double start = 0.0;                         // [unix s]
-  double step = 600.0;                        // [s]
+  AlertnessSamples samples;
   std::string cls;                            // "plan" or "baseline"
   std::string label;
   std::string color;
@@ -101,11 +100,7 @@ std::string two_digits(long long v) {
 }
 
 // "UTC+01:00" / "UTC-04:30" / "UTC".
-std::string offset_label(int minutes) {
-  if (minutes == 0) return "UTC";
-  const int a = std::abs(minutes);
-  return std::string("UTC") + (minutes < 0 ? "-" : "+") + two_digits(a / 60) + ":" + two_digits(a % 60);
-}
+std::string offset_label(int minutes) { return minutes == 0 ? "UTC" : "UTC" + format_utc_offset(minutes); }
 
 struct LocalDate {
   long long day = 0;  // days since 1970-01-01 (local)
@@ -113,13 +108,8 @@ struct LocalDate {
 };
 
 LocalDate local_of(const WallClock& clock, double unix_seconds) {
-  const long long local = std::llround(unix_seconds) + clock.offset_minutes_at(unix_seconds) * 60LL;
-  long long day = local / 86400, sec = local % 86400;
-  if (sec < 0) {
-    sec += 86400;
-    --day;
-  }
-  return {day, static_cast<int>(sec / 3600), static_cast<int>(sec / 60 % 60)};
+  const LocalReading local = local_reading(unix_seconds, clock.offset_minutes_at(unix_seconds));
+  return {local.day, local.second_of_day / 3600, local.second_of_day / 60 % 60};
 }
 
 std::string day_label(long long day) {
@@ -133,11 +123,11 @@ std::string day_label(long long day) {
          kMonths[unsigned(ymd.month()) - 1];
 }
 
+// "2026-03-02 08:00": the clock's reading, to the minute.
 std::string local_text(const WallClock& clock, double unix_seconds) {
-  const LocalDate l = local_of(clock, unix_seconds);
-  const std::chrono::year_month_day ymd{std::chrono::sys_days{std::chrono::days{l.day}}};
-  return std::to_string(int(ymd.year())) + "-" + two_digits(unsigned(ymd.month())) + "-" +
-         two_digits(unsigned(ymd.day())) + " " + two_digits(l.hour) + ":" + two_digits(l.minute);
+  std::string text = format_iso_time(unix_seconds, clock.offset_minutes_at(unix_seconds)).substr(0, 16);
+  text[10] = ' ';
+  return text;
 }
 
 std::string clock_label(const WallClock& clock, double t0, double t1) {
@@ -146,79 +136,6 @@ std::string clock_label(const WallClock& clock, double t0, double t1) {
     return clock.zone_name() + ", " + offset_label(a) + (a != b ? " to " + offset_label(b) : "");
   }
   return offset_label(clock.offset_minutes_at(t0));
-}
-
-// ---- Reading the documents ------------------------------------------------------------------
-
-[[noreturn]] void not_a(std::string_view what, std::string_view why) {
-  throw std::invalid_argument("not " + std::string(what) + ": " + std::string(why));
-}
-
-double time_of(const json& v, std::string_view what) {
-  if (!v.is_string()) not_a(what, "a time is not a string");
-  return parse_iso_time(v.get_ref<const std::string&>()).unix_seconds;
-}
-
-// A request's time: with a zone (the request names a timezone) the offset may be left out.
-double request_time_of(const json& v, std::string_view what, const WallClock* zone) {
-  if (!zone || !zone->has_zone()) return time_of(v, what);
-  if (!v.is_string()) not_a(what, "a time is not a string");
-  const std::string& text = v.get_ref<const std::string&>();
-  const LocalDateTime t = parse_local_date_time(text, true);
-  return t.offset_minutes ? t.local_seconds - *t.offset_minutes * 60.0 : zone->from_local(t.local_seconds, text);
-}
-
-// The wall clock of a document: its time zone if it names one, otherwise the offset of `start`.
-WallClock clock_of(const json* timezone, const json& start, std::string_view what) {
-  if (timezone && timezone->is_string()) return WallClock::zone(timezone->get_ref<const std::string&>());
-  if (!start.is_string()) not_a(what, "its start is not a string");
-  return WallClock::fixed(parse_iso_time(start.get_ref<const std::string&>()).offset_minutes);
-}
-
-const json* find(const json& object, std::string_view key) {
-  if (!object.is_object()) return nullptr;
-  const auto it = object.find(key);
-  return it == object.end() || it->is_null() ? nullptr : &*it;
-}
-
-std::vector<std::optional<double>> numbers(const json* list) {
-  std::vector<std::optional<double>> out;
-  if (!list || !list->is_array()) return out;
-  out.reserve(list->size());
-  for (const json& v : *list) out.push_back(v.is_number() ? std::optional(v.get<double>()) : std::nullopt);
-  return out;
-}
-
-// A trace object with start and step_minutes (a plan's trace, or a simulation result itself).
-Series series_of(const json& holder, const json& trace, std::string cls, std::string label, std::string color,
-                 std::string dash, double width, std::string_view what) {
-  Series s;
-  const json* start = find(holder, "start");
-  const json* step = find(holder, "step_minutes");
-  if (!start || !step || !step->is_number()) not_a(what, "the trace has no start or step_minutes");
-  s.start = time_of(*start, what);
-  s.step = step->get<double>() * 60.0;
-  if (!(s.step > 0)) not_a(what, "the trace's step_minutes is not positive");
-  s.values = numbers(find(trace, "alertness"));
-  s.cls = std::move(cls);
-  s.label = std::move(label);
-  s.color = std::move(color);
-  s.dash = std::move(dash);
-  s.width = width;
-  return s;
-}
-
-// `zone`: the list is from a request naming this time zone (its times may lack offsets).
-std::vector<Band> bands_of(const json* list, std::string_view what, const WallClock* zone = nullptr) {
-  std::vector<Band> out;
-  if (!list || !list->is_array()) return out;
-  for (const json& e : *list) {
-    if (!e.is_object() || !e.contains("start") || !e.contains("end")) not_a(what, "an interval lacks start or end");
-    const json* kind = find(e, "kind");
-    out.push_back({request_time_of(e.at("start"), what, zone), request_time_of(e.at("end"), what, zone),
-                   kind && kind->is_string() && kind->get_ref<const std::string&>() == "nap"});
-  }
-  return out;
 }
 
 // ---- Drawing --------------------------------------------------------------------------------
@@ -286,41 +203,32 @@ class Svg {
   std::string out_;
 };
 
-std::string render(const Figure& f) {
-  const double plot_w = kWidth - kLeft - kRight;
-  const double span = std::max(f.t1 - f.t0, 1.0);
-  const auto X = [&](double t) { return kLeft + (std::clamp(t, f.t0, f.t1) - f.t0) / span * plot_w; };
+// Where things go: the time and alertness axes and the rows under the plot [px].
+struct Layout {
+  double t0 = 0.0, t1 = 0.0, span = 1.0;  // the time axis [unix s]
+  double plot_w = kWidth - kLeft - kRight;
+  double lo = 0.0, hi = 1.0, ystep = 1.0;  // the alertness axis and its grid step
+  double y_top = kTop, y_bottom = kTop + kPlotHeight;
+  double shift_y = 0.0, strip_h = 12, light_y = 0.0, tick_y = 0.0, day_y = 0.0, legend_y = 0.0;
+  double height = 0.0;  // of the whole figure
 
-  // Vertical range: every value drawn, and 0.
-  double lo = 0.0, hi = 0.0;
-  for (const Series& s : f.series)
-    for (const auto& v : s.values)
-      if (v && std::isfinite(*v)) {
-        lo = std::min(lo, *v);
-        hi = std::max(hi, *v);
-      }
-  if (hi - lo < 1e-9) hi = lo + 1.0;
-  const double ystep = nice_step(hi - lo, 6);
-  lo = std::floor(lo / ystep - 1e-9) * ystep;
-  hi = std::ceil(hi / ystep + 1e-9) * ystep;
-  const double y_top = kTop, y_bottom = kTop + kPlotHeight;
-  const auto Y = [&](double v) { return y_bottom - (v - lo) / (hi - lo) * kPlotHeight; };
+  double X(double t) const { return kLeft + (std::clamp(t, t0, t1) - t0) / span * plot_w; }
+  double Y(double v) const { return y_bottom - (v - lo) / (hi - lo) * kPlotHeight; }
+};
 
-  const double shift_y = y_bottom + 8, strip_h = 12;
-  const double light_y = shift_y + strip_h + 5;
-  const double tick_y = light_y + strip_h + 16;
-  const double day_y = tick_y + 15;
-  const double legend_y = day_y + 28;
+// The legend's swatches, in rows.
+struct LegendEntry {
+  std::string kind;  // "line", "rect"
+  std::string color;
+  std::string dash;
+  double opacity = 1.0;
+  std::string label;
+};
 
-  // The legend: swatches in rows.
-  struct Entry {
-    std::string kind;  // "line", "rect"
-    std::string color;
-    std::string dash;
-    double opacity = 1.0;
-    std::string label;
-  };
-  std::vector<Entry> entries;
+double entry_width(const LegendEntry& e) { return 34.0 + 6.4 * static_cast<double>(e.label.size()) + 18.0; }
+
+std::vector<LegendEntry> legend_entries(const Figure& f) {
+  std::vector<LegendEntry> entries;
   for (const Series& s : f.series) entries.push_back({"line", s.color, s.dash, 1.0, s.label});
   entries.push_back({"rect", kSleepColor, "", 0.35, "sleep"});
   if (std::any_of(f.sleep.begin(), f.sleep.end(), [](const Band& b) { return b.nap; }))
@@ -328,45 +236,76 @@ std::string render(const Figure& f) {
   if (f.show_shifts) entries.push_back({"rect", kShiftColor, "", 1.0, "shift"});
   entries.push_back({"rect", kLightColor, "", 0.8,
                      "light (deeper red = brighter; max " + fixed(f.max_lux, 0) + " lux)"});
-  const auto entry_width = [](const Entry& e) { return 34.0 + 6.4 * static_cast<double>(e.label.size()) + 18.0; };
-  int rows = 1;
-  {
-    double x = kLeft;
-    for (const Entry& e : entries) {
-      if (x + entry_width(e) > kWidth - kRight && x > kLeft) {
-        ++rows;
-        x = kLeft;
-      }
-      x += entry_width(e);
-    }
-  }
-  int note_rows = static_cast<int>(f.notes.size());
-  const double height = legend_y + rows * 20 + note_rows * 16 + 12;
+  return entries;
+}
 
-  Svg svg;
+int legend_rows(const std::vector<LegendEntry>& entries) {
+  int rows = 1;
+  double x = kLeft;
+  for (const LegendEntry& e : entries) {
+    if (x + entry_width(e) > kWidth - kRight && x > kLeft) {
+      ++rows;
+      x = kLeft;
+    }
+    x += entry_width(e);
+  }
+  return rows;
+}
+
+Layout layout_of(const Figure& f, int legend_row_count) {
+  Layout g;
+  g.t0 = f.t0;
+  g.t1 = f.t1;
+  g.span = std::max(f.t1 - f.t0, 1.0);
+  // Vertical range: every value drawn, and 0.
+  double lo = 0.0, hi = 0.0;
+  for (const Series& s : f.series)
+    for (const auto& v : s.samples.values)
+      if (v && std::isfinite(*v)) {
+        lo = std::min(lo, *v);
+        hi = std::max(hi, *v);
+      }
+  if (hi - lo < 1e-9) hi = lo + 1.0;
+  g.ystep = nice_step(hi - lo, 6);
+  g.lo = std::floor(lo / g.ystep - 1e-9) * g.ystep;
+  g.hi = std::ceil(hi / g.ystep + 1e-9) * g.ystep;
+  g.shift_y = g.y_bottom + 8;
+  g.light_y = g.shift_y + g.strip_h + 5;
+  g.tick_y = g.light_y + g.strip_h + 16;
+  g.day_y = g.tick_y + 15;
+  g.legend_y = g.day_y + 28;
+  g.height = g.legend_y + legend_row_count * 20 + static_cast<int>(f.notes.size()) * 16 + 12;
+  return g;
+}
+
+void draw_header(Svg& svg, const Figure& f, const Layout& g) {
   svg.raw("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
   svg.raw("<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" + px(kWidth) + "\" height=\"" +
-          px(height) + "\" viewBox=\"0 0 " + px(kWidth) + " " + px(height) + "\" " + kFont + ">\n");
+          px(g.height) + "\" viewBox=\"0 0 " + px(kWidth) + " " + px(g.height) + "\" " + kFont + ">\n");
   svg.raw("<title>" + escape(f.title) + "</title>\n");
   svg.raw("<desc>" + escape(f.subtitle + "; " + f.period) +
           ". Alertness is the model's A = (1 - beta)(H+ - H); sleep is shaded green, light is the red band, "
           "shifts are blue.</desc>\n");
-  svg.rect(0, 0, kWidth, height, "background", "#ffffff");
+  svg.rect(0, 0, kWidth, g.height, "background", "#ffffff");
   svg.text(kLeft, 26, "title", f.title, "start", 16, "font-weight=\"bold\"");
   svg.text(kLeft, 46, "subtitle", f.subtitle, "start", 12, "fill=\"#333333\"");
   svg.text(kLeft, 64, "period", f.period, "start", 12, "fill=\"#333333\"");
+}
 
+void draw_frame_and_sleep(Svg& svg, const Figure& f, const Layout& g) {
   // Plot frame and sleep shading (behind everything else).
-  svg.rect(kLeft, y_top, plot_w, kPlotHeight, "frame", "#ffffff", "stroke=\"#9e9e9e\" stroke-width=\"1\"");
+  svg.rect(kLeft, g.y_top, g.plot_w, kPlotHeight, "frame", "#ffffff", "stroke=\"#9e9e9e\" stroke-width=\"1\"");
   for (const Band& b : f.sleep) {
     if (b.end <= f.t0 || b.start >= f.t1) continue;
-    svg.rect(X(b.start), y_top, X(b.end) - X(b.start), kPlotHeight, b.nap ? "sleep nap" : "sleep main",
+    svg.rect(g.X(b.start), g.y_top, g.X(b.end) - g.X(b.start), kPlotHeight, b.nap ? "sleep nap" : "sleep main",
              b.nap ? kNapColor : kSleepColor, b.nap ? "fill-opacity=\"0.45\"" : "fill-opacity=\"0.35\"");
   }
+}
 
+void draw_clock_axis(Svg& svg, const Figure& f, const Layout& g) {
   // Clock ticks: grid lines, labels every 6 h (fewer when crowded), day labels at midnight.
   const std::vector<Tick> ticks = clock_ticks(f.clock, f.t0, f.t1);
-  const double px_per_hour = plot_w / (span / 3600.0);
+  const double px_per_hour = g.plot_w / (g.span / 3600.0);
   const int label_every_hours = px_per_hour * 6 >= 36 ? 6 : px_per_hour * 12 >= 36 ? 12 : 24;
   const bool grid_6h = px_per_hour * 6 >= 10;
   const double px_per_day = px_per_hour * 24;
@@ -377,46 +316,50 @@ std::string render(const Figure& f) {
     double first_label_x = kWidth;
     for (const Tick& t : ticks)
       if (t.local.hour == 0 && t.local.day % day_every == 0) {
-        first_label_x = X(t.t);
+        first_label_x = g.X(t.t);
         break;
       }
     if (!first_is_midnight && first_label_x - kLeft >= 78)
-      svg.text(kLeft + 2, day_y, "day-label", day_label(local_of(f.clock, f.t0).day), "start", 11, "fill=\"#212121\"");
+      svg.text(kLeft + 2, g.day_y, "day-label", day_label(local_of(f.clock, f.t0).day), "start", 11, "fill=\"#212121\"");
   }
   for (const Tick& t : ticks) {
-    const double x = X(t.t);
+    const double x = g.X(t.t);
     const bool midnight = t.local.hour == 0;
     if (grid_6h || midnight)
-      svg.line(x, y_top, x, y_bottom, midnight ? "grid day" : "grid", midnight ? "#bdbdbd" : "#e0e0e0",
+      svg.line(x, g.y_top, x, g.y_bottom, midnight ? "grid day" : "grid", midnight ? "#bdbdbd" : "#e0e0e0",
                "stroke-width=\"1\"");
-    svg.line(x, y_bottom, x, light_y + strip_h + 3, "tick", "#616161", "stroke-width=\"1\"");
+    svg.line(x, g.y_bottom, x, g.light_y + g.strip_h + 3, "tick", "#616161", "stroke-width=\"1\"");
     if (t.local.hour % label_every_hours == 0)
-      svg.text(x, tick_y, "tick-x", two_digits(t.local.hour) + ":00", "middle", 10, "fill=\"#424242\"");
+      svg.text(x, g.tick_y, "tick-x", two_digits(t.local.hour) + ":00", "middle", 10, "fill=\"#424242\"");
     // The last day label would run off the right edge when its day has barely begun.
     if (midnight && t.local.day % day_every == 0 && x <= kWidth - kRight - 60)
-      svg.text(x + 2, day_y, "day-label", day_label(t.local.day), "start", 11, "fill=\"#212121\"");
+      svg.text(x + 2, g.day_y, "day-label", day_label(t.local.day), "start", 11, "fill=\"#212121\"");
   }
-  svg.text(kWidth - kRight, day_y + 15, "clock-note", "local time (" + clock_label(f.clock, f.t0, f.t1) + ")", "end",
+  svg.text(kWidth - kRight, g.day_y + 15, "clock-note", "local time (" + clock_label(f.clock, f.t0, f.t1) + ")", "end",
            10, "fill=\"#616161\"");
+}
 
+void draw_alertness_axis(Svg& svg, const Figure& f, const Layout& g) {
   // Horizontal grid and the alertness axis.
-  for (double v = lo; v <= hi + ystep * 1e-6; v += ystep) {
-    const double y = Y(v);
-    if (std::fabs(v) > ystep * 1e-6) svg.line(kLeft, y, kLeft + plot_w, y, "grid", "#eeeeee", "stroke-width=\"1\"");
-    svg.text(kLeft - 6, y + 3.5, "tick-y", fixed(std::fabs(v) < ystep * 1e-6 ? 0.0 : v, ystep < 1 ? 1 : 0), "end", 10,
+  for (double v = g.lo; v <= g.hi + g.ystep * 1e-6; v += g.ystep) {
+    const double y = g.Y(v);
+    if (std::fabs(v) > g.ystep * 1e-6) svg.line(kLeft, y, kLeft + g.plot_w, y, "grid", "#eeeeee", "stroke-width=\"1\"");
+    svg.text(kLeft - 6, y + 3.5, "tick-y", fixed(std::fabs(v) < g.ystep * 1e-6 ? 0.0 : v, g.ystep < 1 ? 1 : 0), "end", 10,
              "fill=\"#424242\"");
   }
-  svg.raw("<text class=\"axis-title\" x=\"16\" y=\"" + px(y_top + kPlotHeight / 2) +
-          "\" font-size=\"11\" text-anchor=\"middle\" transform=\"rotate(-90 16 " + px(y_top + kPlotHeight / 2) +
+  svg.raw("<text class=\"axis-title\" x=\"16\" y=\"" + px(g.y_top + kPlotHeight / 2) +
+          "\" font-size=\"11\" text-anchor=\"middle\" transform=\"rotate(-90 16 " + px(g.y_top + kPlotHeight / 2) +
           ")\">alertness A (model)</text>\n");
-  svg.line(kLeft, Y(0), kLeft + plot_w, Y(0), "zero", "#424242", "stroke-width=\"1\" stroke-dasharray=\"4 3\"");
+  svg.line(kLeft, g.Y(0), kLeft + g.plot_w, g.Y(0), "zero", "#424242", "stroke-width=\"1\" stroke-dasharray=\"4 3\"");
   if (f.horizon_start && *f.horizon_start > f.t0 && *f.horizon_start < f.t1) {
-    const double x = X(*f.horizon_start);
-    svg.line(x, y_top, x, y_bottom, "horizon-start", "#6a1b9a", "stroke-width=\"1.5\" stroke-dasharray=\"6 3\"");
-    svg.text(x + 4, y_top + 12, "horizon-label", "horizon starts (preparation before)", "start", 10,
+    const double x = g.X(*f.horizon_start);
+    svg.line(x, g.y_top, x, g.y_bottom, "horizon-start", "#6a1b9a", "stroke-width=\"1.5\" stroke-dasharray=\"6 3\"");
+    svg.text(x + 4, g.y_top + 12, "horizon-label", "horizon starts (preparation before)", "start", 10,
              "fill=\"#6a1b9a\"");
   }
+}
 
+void draw_traces(Svg& svg, const Figure& f, const Layout& g) {
   // Alertness traces: one polyline per run of numbers.
   for (const Series& s : f.series) {
     std::string points;
@@ -427,37 +370,41 @@ std::string render(const Figure& f) {
               " stroke-linejoin=\"round\" points=\"" + points + "\"/>\n");
       points.clear();
     };
-    for (std::size_t i = 0; i < s.values.size(); ++i) {
-      const double t = s.start + static_cast<double>(i) * s.step;
-      if (!s.values[i] || !std::isfinite(*s.values[i]) || t < f.t0 - 1e-6 || t > f.t1 + 1e-6) {
+    const std::vector<std::optional<double>>& values = s.samples.values;
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      const double t = s.samples.start + static_cast<double>(i) * s.samples.step_seconds;
+      if (!values[i] || !std::isfinite(*values[i]) || t < f.t0 - 1e-6 || t > f.t1 + 1e-6) {
         flush();
         continue;
       }
       if (!points.empty()) points += ' ';
-      points += px(X(t)) + "," + px(Y(*s.values[i]));
+      points += px(g.X(t)) + "," + px(g.Y(*values[i]));
     }
     flush();
   }
+}
 
+void draw_strips(Svg& svg, const Figure& f, const Layout& g) {
   // Shift and light strips under the plot.
-  svg.text(kLeft - 6, shift_y + 10, "strip-label", "shifts", "end", 10, "fill=\"#424242\"");
-  svg.rect(kLeft, shift_y, plot_w, strip_h, "strip", "#f5f5f5");
+  svg.text(kLeft - 6, g.shift_y + 10, "strip-label", "shifts", "end", 10, "fill=\"#424242\"");
+  svg.rect(kLeft, g.shift_y, g.plot_w, g.strip_h, "strip", "#f5f5f5");
   for (const Band& b : f.shifts) {
     if (b.end <= f.t0 || b.start >= f.t1) continue;
-    svg.rect(X(b.start), shift_y, X(b.end) - X(b.start), strip_h, "shift", kShiftColor);
+    svg.rect(g.X(b.start), g.shift_y, g.X(b.end) - g.X(b.start), g.strip_h, "shift", kShiftColor);
   }
-  svg.text(kLeft - 6, light_y + 10, "strip-label", "light", "end", 10, "fill=\"#424242\"");
-  svg.rect(kLeft, light_y, plot_w, strip_h, "strip", "#f5f5f5");
+  svg.text(kLeft - 6, g.light_y + 10, "strip-label", "light", "end", 10, "fill=\"#424242\"");
+  svg.rect(kLeft, g.light_y, g.plot_w, g.strip_h, "strip", "#f5f5f5");
   for (const LightBand& l : f.light) {
     if (l.lux <= 0 || l.end <= f.t0 || l.start >= f.t1) continue;
     const double opacity = f.max_lux > 0 ? std::clamp(l.lux / f.max_lux, 0.08, 1.0) : 1.0;
-    svg.rect(X(l.start), light_y, X(l.end) - X(l.start), strip_h, "light", kLightColor,
+    svg.rect(g.X(l.start), g.light_y, g.X(l.end) - g.X(l.start), g.strip_h, "light", kLightColor,
              "fill-opacity=\"" + fixed(opacity, 3) + "\"");
   }
+}
 
-  // Legend.
-  double x = kLeft, y = legend_y;
-  for (const Entry& e : entries) {
+void draw_legend(Svg& svg, const Figure& f, const Layout& g, const std::vector<LegendEntry>& entries) {
+  double x = kLeft, y = g.legend_y;
+  for (const LegendEntry& e : entries) {
     if (x + entry_width(e) > kWidth - kRight && x > kLeft) {
       x = kLeft;
       y += 20;
@@ -474,19 +421,53 @@ std::string render(const Figure& f) {
     y += 16;
     svg.text(kLeft, y, "legend-note", note, "start", 10, "fill=\"#616161\"");
   }
+}
+
+std::string render(const Figure& f) {
+  const std::vector<LegendEntry> entries = legend_entries(f);
+  const Layout g = layout_of(f, legend_rows(entries));
+  Svg svg;
+  draw_header(svg, f, g);
+  draw_frame_and_sleep(svg, f, g);
+  draw_clock_axis(svg, f, g);
+  draw_alertness_axis(svg, f, g);
+  draw_traces(svg, f, g);
+  draw_strips(svg, f, g);
+  draw_legend(svg, f, g, entries);
   svg.raw("</svg>\n");
   return std::move(svg.str());
 }
 
-std::string objective_words(std::string_view name) {
-  if (name == "shift_alertness") return "alertness on shift";
-  if (name == "cumulative_alertness") return "cumulative alertness";
-  return std::string(name);
+std::string objective_words(PlanObjective objective) {
+  return objective == PlanObjective::kShiftAlertness ? "alertness on shift" : "cumulative alertness";
 }
 
-std::string summary_number(const json* summary, std::string_view key, int digits) {
-  const json* v = summary ? find(*summary, key) : nullptr;
-  return v && v->is_number() ? fixed(v->get<double>(), digits) : "n/a";
+std::string figure_number(const std::optional<double>& v, int digits) { return v ? fixed(*v, digits) : "n/a"; }
+
+std::vector<Band> bands_of(const std::vector<TimeSpan>& spans) {
+  std::vector<Band> out;
+  for (const TimeSpan& s : spans) out.push_back({s.start, s.end, false});
+  return out;
+}
+
+// The title and the two subtitle lines of a plan's figure.
+void describe_plan(const PlanResult& plan, Figure& f) {
+  const ResultSummary& mine = plan.summary;
+  const ResultSummary& spontaneous = plan.baseline_summary;
+  f.title = "vigil plan for " + plan.worker_id + ": objective " + objective_words(plan.objective);
+  std::string sub;
+  if (plan.objective == PlanObjective::kShiftAlertness)
+    sub = "mean A on shift " + figure_number(mine.mean_alertness_on_shift, 2) + " (spontaneous " +
+          figure_number(spontaneous.mean_alertness_on_shift, 2) + "); ";
+  if (mine.mean_vas_on_shift)
+    sub += "predicted VAS on shift " + figure_number(mine.mean_vas_on_shift, 0) + " (spontaneous " +
+           figure_number(spontaneous.mean_vas_on_shift, 0) + "); ";
+  sub += "objective " + figure_number(mine.objective, 2) + " (spontaneous " + figure_number(spontaneous.objective, 2) +
+         ") alertness h; sleep " + figure_number(mine.sleep_hours, 1) + " h, naps " +
+         figure_number(mine.nap_hours, 1) + " h";
+  f.subtitle = sub;
+  f.period = "plan window " + local_text(f.clock, f.t0) + " to " + local_text(f.clock, f.t1) + " (" +
+             clock_label(f.clock, f.t0, f.t1) + "); VAS and alertness are model predictions";
 }
 
 }  // namespace
@@ -515,114 +496,81 @@ std::vector<std::string> plot_file_stems(const std::vector<std::string>& worker_
   return out;
 }
 
-std::string render_plan_svg(const json& plan, const std::string& worker_id) {
-  constexpr std::string_view what = "a plan document";
-  const json* workers = find(plan, "workers");
-  const json* window = find(plan, "window");
-  if (!workers || !workers->is_array() || !window || !window->is_object()) not_a(what, "it has no workers or window");
-  const json* worker = nullptr;
-  for (const json& w : *workers)
-    if (const json* id = find(w, "id"); id && id->is_string() && id->get_ref<const std::string&>() == worker_id)
-      worker = &w;
-  if (!worker) throw std::out_of_range("the plan has no worker \"" + worker_id + "\"");
-  const json* request = find(plan, "request");
-  const json* timezone = request ? find(*request, "timezone") : nullptr;
-  const json* trace = find(*worker, "trace");
-  if (!trace) not_a(what, "the worker has no trace");
-
+std::string render_plan_svg(const PlanResult& plan) {
+  if (!plan.trace) not_a("a plan document", "the worker has no trace");
   Figure f;
-  f.clock = clock_of(timezone, window->value("start", json()), what);
-  f.t0 = time_of(window->value("start", json()), what);
-  f.t1 = time_of(window->value("end", json()), what);
-  if (!(f.t1 > f.t0)) not_a(what, "its window is empty");
-  f.series.push_back(series_of(*trace, *trace, "plan", "optimized plan", "#000000", "", 1.8, what));
-  const json* baselines = find(*worker, "baselines");
-  const json* spontaneous = baselines ? find(*baselines, "spontaneous") : nullptr;
-  const json* baseline_trace = spontaneous ? find(*spontaneous, "trace") : nullptr;
-  if (baseline_trace && find(*baseline_trace, "alertness"))
-    f.series.push_back(series_of(*baseline_trace, *baseline_trace, "baseline", "spontaneous baseline", "#8d6e63",
-                                 "5 3", 1.4, what));
+  f.clock = plan.clock;
+  f.t0 = plan.window.start;
+  f.t1 = plan.window.end;
+  f.series.push_back({*plan.trace, "plan", "optimized plan", "#000000", "", 1.8});
+  if (plan.baseline_trace)
+    f.series.push_back({*plan.baseline_trace, "baseline", "spontaneous baseline", "#8d6e63", "5 3", 1.4});
   else
     f.notes.push_back("The spontaneous baseline's trace is not in this plan document; only the plan is drawn.");
-  f.sleep = bands_of(find(*worker, "sleep_episodes"), what);
-  if (const json* shifts = find(*worker, "shifts")) {
-    f.shifts = bands_of(shifts, what);
+  for (const ResultSleepEpisode& e : plan.sleep_episodes)
+    f.sleep.push_back({e.span.start, e.span.end, e.kind == EpisodeKind::kNap});
+  if (plan.shifts) {
+    f.shifts = bands_of(*plan.shifts);
     f.show_shifts = true;
   }
-  if (const json* light = find(*worker, "light"); light && light->is_array())
-    for (const json& l : *light) {
-      const json* lux = find(l, "lux");
-      if (!l.is_object() || !lux || !lux->is_number()) not_a(what, "a light segment has no lux");
-      f.light.push_back({time_of(l.value("start", json()), what), time_of(l.value("end", json()), what),
-                         lux->get<double>()});
-    }
-  const json* light_settings = request ? find(*request, "light") : nullptr;
-  const json* max_lux = light_settings ? find(*light_settings, "max_lux") : nullptr;
-  f.max_lux = max_lux && max_lux->is_number() ? max_lux->get<double>() : 0.0;
-  for (const LightBand& l : f.light) f.max_lux = std::max(f.max_lux, l.lux);
-  if (const json* horizon = request ? find(*request, "horizon") : nullptr)
-    if (const json* hs = find(*horizon, "start")) f.horizon_start = time_of(*hs, what);
-
-  const json* objective = request ? find(*request, "objective") : nullptr;
-  const std::string objective_name =
-      objective && objective->is_string() ? objective->get<std::string>() : std::string("shift_alertness");
-  f.title = "vigil plan for " + worker_id + ": objective " + objective_words(objective_name);
-  const json* summary = find(*worker, "summary");
-  const json* baseline_summary = spontaneous ? find(*spontaneous, "summary") : nullptr;
-  std::string sub;
-  if (objective_name == "shift_alertness")
-    sub = "mean A on shift " + summary_number(summary, "mean_alertness_on_shift", 2) + " (spontaneous " +
-          summary_number(baseline_summary, "mean_alertness_on_shift", 2) + "); ";
-  if (summary && find(*summary, "mean_vas_on_shift"))
-    sub += "predicted VAS on shift " + summary_number(summary, "mean_vas_on_shift", 0) + " (spontaneous " +
-           summary_number(baseline_summary, "mean_vas_on_shift", 0) + "); ";
-  sub += "objective " + summary_number(summary, "objective", 2) + " (spontaneous " +
-         summary_number(baseline_summary, "objective", 2) + ") alertness h; sleep " +
-         summary_number(summary, "sleep_hours", 1) + " h, naps " + summary_number(summary, "nap_hours", 1) + " h";
-  f.subtitle = sub;
-  f.period = "plan window " + local_text(f.clock, f.t0) + " to " + local_text(f.clock, f.t1) + " (" +
-             clock_label(f.clock, f.t0, f.t1) + "); VAS and alertness are model predictions";
+  f.max_lux = plan.max_lux.value_or(0.0);
+  for (const ResultLightSegment& l : plan.light) {
+    f.light.push_back({l.span.start, l.span.end, l.lux});
+    f.max_lux = std::max(f.max_lux, l.lux);
+  }
+  f.horizon_start = plan.horizon_start;
+  describe_plan(plan, f);
   return render(f);
+}
+
+std::string render_plan_svg(const json& plan, const std::string& worker_id) {
+  return render_plan_svg(decode_plan_result(plan, worker_id));
 }
 
 std::string render_simulation_svg(const json& result, const json& request) {
   constexpr std::string_view what = "a simulation result";
-  const json* trace = find(result, "trace");
-  if (!trace || !find(result, "start") || !find(result, "end")) not_a(what, "it has no trace, start or end");
-  const json* timezone = find(result, "timezone");
-  if (!timezone && request.is_object()) timezone = find(request, "timezone");
+  const json* trace = present_member(result, "trace");
+  const json* start = present_member(result, "start");
+  if (!trace || !start || !present_member(result, "end")) not_a(what, "it has no trace, start or end");
+  const json* timezone = present_member(result, "timezone");
+  if (!timezone && request.is_object()) timezone = present_member(request, "timezone");
 
   Figure f;
-  f.clock = clock_of(timezone, result.at("start"), what);
-  f.t0 = time_of(result.at("start"), what);
-  f.t1 = time_of(result.at("end"), what);
+  if (timezone && timezone->is_string())
+    f.clock = WallClock::zone(timezone->get_ref<const std::string&>());
+  else if (start->is_string())
+    f.clock = WallClock::fixed(parse_iso_time(start->get_ref<const std::string&>()).offset_minutes);
+  f.t0 = instant_of(start, what);
+  f.t1 = instant_of(present_member(result, "end"), what);
   if (!(f.t1 > f.t0)) not_a(what, "its horizon is empty");
-  f.series.push_back(series_of(result, *trace, "plan", "alertness", "#000000", "", 1.8, what));
-  f.sleep = bands_of(find(result, "sleep_episodes"), what);
-  if (request.is_object())
-    if (const json* shifts = find(request, "shifts")) {
-      f.shifts = bands_of(shifts, "a simulation request", &f.clock);
-      f.show_shifts = true;
-    }
+  f.series.push_back({alertness_samples(result, *trace, what), "plan", "alertness", "#000000", "", 1.8});
+  for (const TimeSpan& e : spans_of(present_member(result, "sleep_episodes"), what))
+    f.sleep.push_back({e.start, e.end, false});
+  // The request's shifts, read in its clock (in a zone, their offsets may be left out).
+  if (const json* shifts = present_member(request, "shifts")) {
+    f.shifts = bands_of(spans_of(shifts, "a simulation request", &f.clock));
+    f.show_shifts = true;
+  }
   // The light as sampled: sample i holds from its time to the next sample's.
-  const std::vector<std::optional<double>> lux = numbers(find(*trace, "light_lux"));
-  const Series& s = f.series.front();
+  const std::vector<std::optional<double>> lux = numbers_of(present_member(*trace, "light_lux"));
+  const AlertnessSamples& samples = f.series.front().samples;
   for (std::size_t i = 0; i < lux.size(); ++i) {
-    const double a = s.start + static_cast<double>(i) * s.step, b = std::min(a + s.step, f.t1);
+    const double a = samples.start + static_cast<double>(i) * samples.step_seconds;
+    const double b = std::min(a + samples.step_seconds, f.t1);
     const double v = lux[i].value_or(0.0);
     if (!f.light.empty() && f.light.back().lux == v && std::fabs(f.light.back().end - a) < 1e-6) f.light.back().end = b;
     else if (b > a) f.light.push_back({a, b, v});
     f.max_lux = std::max(f.max_lux, v);
   }
-  if (!lux.empty()) f.notes.push_back("Light as sampled every " + fixed(s.step / 60.0, 0) + " min.");
+  if (!lux.empty()) f.notes.push_back("Light as sampled every " + fixed(samples.step_seconds / 60.0, 0) + " min.");
 
-  const json* model = find(result, "model");
-  const json* summary = find(result, "summary");
+  const json* model = present_member(result, "model");
+  const json* summary = present_member(result, "summary");
+  const auto number = [&](std::string_view key) { return number_of(present_member(summary, key)); };
   f.title = "vigil simulation: " + (model && model->is_string() ? model->get<std::string>() : std::string("model"));
-  f.subtitle = "cumulative alertness " + summary_number(summary, "cumulative_alertness", 2) + " alertness h; ";
-  if (const json* mean = summary ? find(*summary, "mean_alertness_on_shift") : nullptr; mean && mean->is_number())
-    f.subtitle += "mean A on shift " + fixed(mean->get<double>(), 2) + "; ";
-  f.subtitle += "sleep " + summary_number(summary, "sleep_hours", 1) + " h";
+  f.subtitle = "cumulative alertness " + figure_number(number("cumulative_alertness"), 2) + " alertness h; ";
+  if (const auto mean = number("mean_alertness_on_shift")) f.subtitle += "mean A on shift " + fixed(*mean, 2) + "; ";
+  f.subtitle += "sleep " + figure_number(number("sleep_hours"), 1) + " h";
   f.period = local_text(f.clock, f.t0) + " to " + local_text(f.clock, f.t1) + " (" + clock_label(f.clock, f.t0, f.t1) +
              "); alertness is a model prediction";
   return render(f);
