@@ -19,8 +19,8 @@
 // horizon, and every date-time must carry its offset. With one, date-times may omit the offset
 // (resolved in the zone; wall_clock.h), the habitual light follows the zone's wall clock through
 // daylight-saving switches (the start state is entrained to the clock as it reads at the start),
-// and the response writes every time in the zone's offset at that instant. Intervals are half-open [start, end); touching intervals do not
-// overlap. null is never accepted in place of a value.
+// and the response writes every time in the zone's offset at that instant. Intervals are half-open
+// [start, end); touching intervals do not overlap. null is never accepted in place of a value.
 #pragma once
 
 #include <vector>
