@@ -223,6 +223,24 @@ InvalidRequest CsvRoster::translate(const InvalidRequest& error) const {
   return InvalidRequest(out);
 }
 
+CsvRosterOptions csv_roster_options(const std::map<std::string, std::string>& query) {
+  CsvRosterOptions options;
+  for (const auto& [name, value] : query) {
+    std::string v = value;
+    // A form-encoded space between date and time ("2026-03-02+08:00") reads as that space; any
+    // other '+' is an offset's sign.
+    if (name.starts_with("horizon_") && v.size() > 10 && v[10] == '+') v[10] = ' ';
+    if (name == "objective") options.objective = std::move(v);
+    else if (name == "timezone") options.timezone = std::move(v);
+    else if (name == "horizon_start") options.horizon_start = std::move(v);
+    else if (name == "horizon_end") options.horizon_end = std::move(v);
+    else
+      throw InvalidQueryParameter(
+          name, "is not a parameter of a text/csv roster (objective, timezone, horizon_start, horizon_end)");
+  }
+  return options;
+}
+
 CsvRoster parse_csv_roster(std::string_view text, const CsvRosterOptions& options) {
   // Query parameters first: they shape how the body is read.
   std::string objective = "shift_alertness";

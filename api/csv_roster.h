@@ -35,6 +35,7 @@
 // too many shifts) are mapped back to the same scheme by CsvRoster::translate.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -56,17 +57,6 @@ struct CsvRosterOptions {
   std::optional<std::string> horizon_end;
 };
 
-// A query parameter is invalid (HTTP 400): `parameter` names it, what() is the detail.
-class InvalidQueryParameter : public std::invalid_argument {
- public:
-  InvalidQueryParameter(std::string parameter, const std::string& detail)
-      : std::invalid_argument(detail), parameter_(std::move(parameter)) {}
-  const std::string& parameter() const { return parameter_; }
-
- private:
-  std::string parameter_;
-};
-
 struct CsvRoster {
   nlohmann::json request;  // a JSON plan request (plan_request.h)
   // Where the request's parts came from: JSON pointer prefix -> CSV pointer, most specific first.
@@ -77,6 +67,11 @@ struct CsvRoster {
   // from the rows) become "/csv".
   InvalidRequest translate(const InvalidRequest& error) const;
 };
+
+// The options from a request's query parameters (name -> first value, percent-decoded with '+'
+// kept as '+', since a '+' in a time is usually an offset's sign). Throws InvalidQueryParameter for
+// a parameter that is not one of the four; values are checked by parse_csv_roster.
+CsvRosterOptions csv_roster_options(const std::map<std::string, std::string>& query);
 
 // Reads a CSV roster. Throws InvalidQueryParameter or InvalidRequest (every error found, up to
 // kMaxCsvErrors).

@@ -6,8 +6,6 @@ namespace vigil::api {
 
 namespace {
 
-constexpr std::string_view kTypeBase = "https://vigil.dev/problems/";
-
 // The document's "detail": the first error, and how many more there are.
 std::string summarize(const std::vector<FieldError>& errors) {
   if (errors.empty()) return "";
@@ -73,12 +71,11 @@ std::string pointer_append(std::string_view pointer, std::size_t index) {
   return std::string(pointer) + '/' + std::to_string(index);
 }
 
-ProblemError::ProblemError(std::string type, std::string title, int status,
-                           std::vector<FieldError> errors)
+ProblemError::ProblemError(const ProblemType& type, std::vector<FieldError> errors)
     : std::runtime_error(summarize(errors)),
-      type_(std::move(type)),
-      title_(std::move(title)),
-      status_(status),
+      type_(type.uri()),
+      title_(type.title),
+      status_(type.status),
       errors_(std::move(errors)) {}
 
 nlohmann::json ProblemError::to_json() const {
@@ -89,15 +86,13 @@ nlohmann::json ProblemError::to_json() const {
 }
 
 InvalidRequest::InvalidRequest(std::vector<FieldError> errors)
-    : ProblemError(std::string(kTypeBase) + "invalid-request", "Invalid request", 422, std::move(errors)) {}
+    : ProblemError(problem_types::kInvalidRequest, std::move(errors)) {}
 
 MalformedJson::MalformedJson(std::string parser_message)
-    : ProblemError(std::string(kTypeBase) + "malformed-json", "Malformed JSON", 400,
-                   {{"", std::move(parser_message)}}) {}
+    : ProblemError(problem_types::kMalformedJson, {{"", std::move(parser_message)}}) {}
 
 SolverFailure::SolverFailure(std::string solver_message)
-    : ProblemError(std::string(kTypeBase) + "solver-failure", "Solver failure", 500,
-                   {{"", std::move(solver_message)}}) {}
+    : ProblemError(problem_types::kSolverFailure, {{"", std::move(solver_message)}}) {}
 
 void Problems::add(std::string pointer, std::string detail) {
   errors_.push_back({std::move(pointer), std::move(detail)});

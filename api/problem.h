@@ -6,9 +6,12 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "api/problem_types.h"
 
 namespace vigil::api {
 
@@ -21,12 +24,12 @@ struct FieldError {
 std::string pointer_append(std::string_view pointer, std::string_view token);
 std::string pointer_append(std::string_view pointer, std::size_t index);
 
-// Anything the API refuses, rendered as a problem document. The status is an HTTP status code even
-// though vigil has no HTTP yet: the CLI maps it to an exit code, the server will send it.
+// Anything the API refuses, rendered as a problem document of one of the registered types
+// (api/problem_types.h). what() is the document's "detail": the first error, and how many follow.
 class ProblemError : public std::runtime_error {
  public:
-  ProblemError(std::string type, std::string title, int status, std::vector<FieldError> errors);
-  const std::string& type() const { return type_; }
+  ProblemError(const ProblemType& type, std::vector<FieldError> errors);
+  const std::string& type() const { return type_; }  // the type URI
   int status() const { return status_; }
   const std::vector<FieldError>& errors() const { return errors_; }
   // {"type", "title", "status", "detail", "errors": [{"pointer", "detail"}]}
@@ -55,6 +58,18 @@ class MalformedJson : public ProblemError {
 class SolverFailure : public ProblemError {
  public:
   explicit SolverFailure(std::string solver_message);
+};
+
+// A query parameter is invalid (HTTP 400, problem type invalid-parameter): `parameter` names it,
+// what() is the detail.
+class InvalidQueryParameter : public std::invalid_argument {
+ public:
+  InvalidQueryParameter(std::string parameter, const std::string& detail)
+      : std::invalid_argument(detail), parameter_(std::move(parameter)) {}
+  const std::string& parameter() const { return parameter_; }
+
+ private:
+  std::string parameter_;
 };
 
 // Gathers validation errors while a request is checked.

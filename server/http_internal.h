@@ -70,7 +70,6 @@ struct ServerState {
   Router router;
   std::shared_ptr<Gate> gate;
   std::atomic<std::size_t> request_pool_load{0};  // requests waiting for or on the pool
-  std::atomic<bool> stopping{false};
 
   std::mutex sessions_mutex;
   std::unordered_map<SessionBase*, std::weak_ptr<SessionBase>> sessions;

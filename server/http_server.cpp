@@ -93,7 +93,6 @@ struct HttpServer::Impl {
   std::mutex mutex;
   std::condition_variable cv;
   bool stop_requested = false;
-  std::optional<int> signal;
 
   std::vector<std::shared_ptr<SessionBase>> live_sessions() {
     std::vector<std::shared_ptr<SessionBase>> out;
@@ -121,12 +120,8 @@ HttpServer::HttpServer(const HttpServerOptions& options, PlanService& plans)
   }
   if (options.handle_signals) {
     impl_->signals = std::make_unique<net::signal_set>(impl_->state.ioc, SIGINT, SIGTERM);
-    impl_->signals->async_wait([impl = impl_.get(), this](boost::system::error_code e, int signal_number) {
+    impl_->signals->async_wait([this](boost::system::error_code e, int signal_number) {
       if (e) return;
-      {
-        std::lock_guard lock(impl->mutex);
-        impl->signal = signal_number;
-      }
       spdlog::info("received {}; shutting down", signal_number == SIGTERM ? "SIGTERM" : "SIGINT");
       stop();
     });
@@ -169,7 +164,6 @@ void HttpServer::run() {
     impl.cv.wait(lock, [&] { return impl.stop_requested; });
   }
   // Stop accepting; tell every connection; give them a moment to finish.
-  s.stopping = true;
   s.router.set_draining();
   impl.listener->stop();
   if (impl.signals) net::post(s.ioc, [&impl] { impl.signals->cancel(); });
@@ -189,11 +183,6 @@ void HttpServer::stop() {
     impl_->stop_requested = true;
   }
   impl_->cv.notify_all();
-}
-
-std::optional<int> HttpServer::stop_signal() const {
-  std::lock_guard lock(impl_->mutex);
-  return impl_->signal;
 }
 
 }  // namespace vigil::server

@@ -1,5 +1,5 @@
-// `vigil serve`: the HTTP/1.1 front end (Boost.Beast) of the API. This header is Beast-free so that
-// main.cpp and tests compile fast; the Beast code is in http_server.cpp and http_session.cpp.
+// The HTTP/1.1 front end (Boost.Beast) of the API. This header is Beast-free so that the program
+// and tests compile fast; the Beast code is in http_server.cpp and http_session.cpp.
 //
 // Threads: `io_threads` run the sockets (accept, read, write, timers) and never do CPU work;
 // synchronous simulations and the parsing/validation of request bodies run on a separate pool of
@@ -10,7 +10,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
-#include <optional>
 #include <string>
 #include <unordered_map>
 
@@ -49,13 +48,11 @@ class HttpServer {
   std::uint16_t port() const;  // the bound port (the chosen one when options.port was 0)
   std::string url() const;     // "http://127.0.0.1:8080"
 
-  // Serves on the calling thread plus io_threads - 1 more until stop(); then stops accepting,
-  // finishes or closes the open connections (at most a couple of seconds) and returns.
+  // Serves on io_threads threads of its own, the calling thread waiting, until stop(); then stops
+  // accepting, finishes or closes the open connections (at most a couple of seconds) and returns.
   void run();
   // Thread-safe; also what SIGINT/SIGTERM do.
   void stop();
-  // The signal that stopped the server, if one did.
-  std::optional<int> stop_signal() const;
 
  private:
   struct Impl;

@@ -21,7 +21,9 @@
 #include <boost/beast/http.hpp>
 #include <spdlog/spdlog.h>
 
+#include "api/problem_types.h"
 #include "server/http_internal.h"
+#include "server/printable.h"
 
 namespace vigil::server::http_detail {
 
@@ -40,13 +42,11 @@ bool is_parse_error(const beast::error_code& ec) {
   return ec.category() == http::make_error_code(http::error::bad_method).category();
 }
 
-// For the log: the target as sent, bounded and printable.
-std::string printable(std::string_view s, std::size_t max = 512) {
-  std::string out;
-  for (char c : s.substr(0, max)) out += (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) ? '?' : c;
-  if (s.size() > max) out += "...";
-  return out;
-}
+namespace types = api::problem_types;
+
+// How much of a request's method and target a log line quotes.
+constexpr std::size_t kLogMethodLimit = 32;
+constexpr std::size_t kLogTargetLimit = 512;
 
 class Session : public SessionBase, public std::enable_shared_from_this<Session> {
  public:
@@ -127,14 +127,13 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
     }
     if (ec == http::error::header_limit) {
       begin_request(false);
-      return send_final(problem_response(431, "header-too-large", "Request header fields too large",
-                                         "the request line and headers exceed " +
-                                             std::to_string(state_.options.header_limit) + " bytes"));
+      return send_final(problem_response(
+          types::kHeaderTooLarge,
+          "the request line and headers exceed " + std::to_string(state_.options.header_limit) + " bytes"));
     }
     if (is_parse_error(ec)) {
       begin_request(false);
-      return send_final(problem_response(400, "bad-request", "Bad request",
-                                         "the request is not valid HTTP/1.1: " + ec.message()));
+      return send_final(problem_response(types::kBadRequest, "the request is not valid HTTP/1.1: " + ec.message()));
     }
     if (ec) return do_close();  // reset by peer, ...
 
@@ -147,7 +146,7 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
     if (req.count(http::field::transfer_encoding) > 0 &&
         (req.count(http::field::transfer_encoding) != 1 || !parser_->chunked() ||
          !beast::iequals(req[http::field::transfer_encoding], "chunked")))
-      return send_final(problem_response(400, "bad-request", "Bad request",
+      return send_final(problem_response(types::kBadRequest,
                                          "the request is not valid HTTP/1.1: Transfer-Encoding must be chunked "
                                          "(no other transfer coding is supported)"));
     if (const auto length = parser_->content_length(); length && *length > state_.options.body_limit)
@@ -181,8 +180,7 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
       return do_close();
     }
     if (is_parse_error(ec))
-      return send_final(problem_response(400, "bad-request", "Bad request",
-                                         "the request body is not valid HTTP/1.1: " + ec.message()));
+      return send_final(problem_response(types::kBadRequest, "the request body is not valid HTTP/1.1: " + ec.message()));
     if (ec) return do_close();
 
     auto& req = parser_->get();
@@ -193,7 +191,6 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
     request.accept = std::string(req[http::field::accept]);
     if (auto key = req.find("Idempotency-Key"); key != req.end()) request.idempotency_key = std::string(key->value());
     request.authorization = std::string(req[http::field::authorization]);
-    request.has_body = !req.body().empty() || req.chunked();
     request.body = std::move(req.body());
     parser_.reset();
     Routed routed = state_.router.route(std::move(request));
@@ -202,7 +199,7 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
   }
 
   HttpResponse too_large() const {
-    return problem_response(413, "payload-too-large", "Payload too large",
+    return problem_response(types::kPayloadTooLarge,
                             "the request body exceeds " + std::to_string(state_.options.body_limit) + " bytes");
   }
 
@@ -215,19 +212,13 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
                               static_cast<std::size_t>(std::max(1, state_.options.request_threads));
     if (state_.request_pool_load.fetch_add(1) >= limit) {
       state_.request_pool_load.fetch_sub(1);
-      HttpResponse busy = problem_response(503, "server-busy", "Server busy",
-                                           "too many requests are being processed; retry shortly");
+      HttpResponse busy =
+          problem_response(types::kServerBusy, "too many requests are being processed; retry shortly");
       busy.headers.emplace_back("Retry-After", "1");
       return send(std::move(busy));
     }
     net::post(state_.request_pool, [self = shared_from_this(), work = std::move(deferred.work)] {
-      HttpResponse response;
-      try {
-        response = work();
-      } catch (const std::exception& e) {  // the work is guarded; this is a last resort
-        spdlog::error("internal error: {}", e.what());
-        response = problem_response(500, "internal-error", "Internal server error", "an unexpected error occurred");
-      }
+      HttpResponse response = guarded([&] { return work(); });  // the work guards itself; a last resort
       self->state_.request_pool_load.fetch_sub(1);
       net::post(self->stream_.get_executor(),
                 [self, response = std::move(response)]() mutable { self->send(std::move(response)); });
@@ -446,11 +437,11 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
     const double seconds = std::chrono::duration<double>(Clock::now() - started_).count();
     state_.metrics.observe(route_, method_, status, seconds);
     if (note.empty())
-      spdlog::info("request_id={} method={} path={} status={} duration_ms={:.2f}", request_id_, printable(method_, 32),
-                   printable(target_), status, seconds * 1000.0);
+      spdlog::info("request_id={} method={} path={} status={} duration_ms={:.2f}", request_id_, printable(method_, kLogMethodLimit),
+                   printable(target_, kLogTargetLimit), status, seconds * 1000.0);
     else
       spdlog::info("request_id={} method={} path={} status={} duration_ms={:.2f} note=\"{}\"", request_id_,
-                   printable(method_, 32), printable(target_), status, seconds * 1000.0, note);
+                   printable(method_, kLogMethodLimit), printable(target_, kLogTargetLimit), status, seconds * 1000.0, note);
   }
 
   void log_dropped(std::string_view why) {

@@ -19,6 +19,7 @@
 
 #include "api/iso_time.h"
 #include "api/optimize.h"
+#include "api/problem.h"
 #include "server/plan_store.h"
 
 namespace vigil::server {
@@ -61,15 +62,6 @@ json status_document(const PlanRecord& r) {
   if (r.status == PlanStatus::kFailed && r.error) doc["error"] = *r.error;
   return doc;
 }
-
-ServiceUnavailable::ServiceUnavailable()
-    : api::ProblemError("https://vigil.dev/problems/service-unavailable", "Service unavailable", 503,
-                        {{"", "the service is shutting down and accepts no new plans"}}) {}
-
-IdempotencyKeyReused::IdempotencyKeyReused(const std::string& plan_id)
-    : api::ProblemError("https://vigil.dev/problems/idempotency-key-reused", "Idempotency-Key reused", 422,
-                        {{"", "this Idempotency-Key was used for plan " + plan_id +
-                                  " with a different request body; use a new key for a new plan"}}) {}
 
 namespace {
 
@@ -115,8 +107,6 @@ std::string new_plan_id() {
   return id;
 }
 
-constexpr std::string_view kProblemBase = "https://vigil.dev/problems/";
-
 // A worker's failure as the plan's problem document: the pointer names the worker.
 json worker_problem(const api::ProblemError& e, int worker, const std::string& worker_id) {
   json p = e.to_json();
@@ -127,14 +117,12 @@ json worker_problem(const api::ProblemError& e, int worker, const std::string& w
   return p;
 }
 
+// A plan's failure that is vigil's fault; `worker` -1: not one worker's.
 json internal_problem(const std::string& what, int worker, const std::string& worker_id) {
   const std::string pointer = worker >= 0 ? api::pointer_append("/workers", static_cast<std::size_t>(worker)) : "";
-  const std::string who = worker >= 0 ? "worker \"" + worker_id + "\": " : "";
-  return {{"type", std::string(kProblemBase) + "internal-error"},
-          {"title", "Internal error"},
-          {"status", 500},
-          {"detail", who + what},
-          {"errors", json::array({{{"pointer", pointer}, {"detail", what}}})}};
+  json p = api::ProblemError(api::problem_types::kPlanInternalError, {{pointer, what}}).to_json();
+  if (worker >= 0) p["detail"] = "worker \"" + worker_id + "\": " + what;
+  return p;
 }
 
 // One registered watch. The mutex is held while `notify` runs, so that the handle's destructor can
@@ -192,7 +180,6 @@ struct Job {
   std::atomic<std::int64_t> last_publish_ns{0};
   int next_worker = 0;      // workers not yet handed to a thread: [next_worker, workers_total)
   int running_tasks = 0;
-  bool cancel_requested = false;  // by cancel()
   bool interrupted = false;       // by stop()
   bool finalized = false;
   std::optional<json> error;
@@ -497,9 +484,8 @@ PlanService::~PlanService() {
   if (s->notifier.joinable()) s->notifier.join();
 }
 
-PlanRecord PlanService::submit(const json& request, const std::optional<std::string>& idempotency_key,
-                               bool* replayed, const std::string& owner) {
-  if (replayed) *replayed = false;
+SubmitOutcome PlanService::submit(const json& request, const std::optional<std::string>& idempotency_key,
+                                  const Owner& owner) {
   // Validation first, off the lock: an invalid request never becomes a record.
   auto prepared = std::make_shared<const api::PreparedPlan>(api::prepare_optimization(request));
   auto& s = impl_->state;
@@ -507,14 +493,13 @@ PlanRecord PlanService::submit(const json& request, const std::optional<std::str
   if (idempotency_key) {
     // Under the lock, so that concurrent retries with one key make one plan.
     if (std::optional<StoredPlan> earlier = s->store->find_by_idempotency_key(owner, *idempotency_key)) {
-      if (earlier->request != request) throw IdempotencyKeyReused(earlier->record.id);
-      if (replayed) *replayed = true;
+      if (earlier->request != request) return IdempotencyConflict{earlier->record.id};
       auto live = s->live.find(earlier->record.id);
-      return live != s->live.end() ? live->second->record : earlier->record;
+      return Submitted{live != s->live.end() ? live->second->record : earlier->record, true};
     }
   }
-  if (!s->accepting) throw ServiceUnavailable();
-  if (s->queued >= s->options.queue_limit) throw QueueFull(s->retry_after());
+  if (!s->accepting) return ServiceUnavailable{};
+  if (s->queued >= s->options.queue_limit) return QueueFull{s->retry_after()};
 
   PlanRecord r;
   do {
@@ -525,9 +510,10 @@ PlanRecord PlanService::submit(const json& request, const std::optional<std::str
   for (int i = 0; i < prepared->worker_count(); ++i) r.workers.push_back(fresh_progress(prepared->worker_id(i)));
   r.created_at = unix_now();
   r.version = 1;
-  s->store->insert(r, request, idempotency_key, owner);
+  r.owner = owner;
+  s->store->insert(r, request, idempotency_key);
   s->enqueue(r, std::move(prepared));
-  return r;
+  return Submitted{r, false};
 }
 
 std::optional<PlanRecord> PlanService::get(const std::string& id) const { return impl_->state->store->get(id); }
@@ -539,28 +525,23 @@ std::optional<json> PlanService::result(const std::string& id) const {
   return s->store->result(id);
 }
 
-CancelResult PlanService::cancel(const std::string& id, PlanRecord* record) {
+CancelOutcome PlanService::cancel(const std::string& id) {
   auto& s = impl_->state;
   std::unique_lock<std::mutex> lock(s->mu);
   auto it = s->live.find(id);
   if (it == s->live.end()) {
     std::optional<PlanRecord> r = s->store->get(id);
-    if (!r) return CancelResult::kNotFound;
-    if (!is_finished(r->status)) {
-      // Left queued in a durable store by stop(): not live in this process, cancelled here.
-      r->status = PlanStatus::kCancelled;
-      r->finished_at = unix_now();
-      ++r->version;
-      s->store->finish(*r, std::nullopt);
-      ++s->cancelled;
-      if (record) *record = *r;
-      return CancelResult::kCancelled;
-    }
-    if (record) *record = *r;
-    return CancelResult::kAlreadyFinished;
+    if (!r) return PlanNotFound{};
+    if (is_finished(r->status)) return AlreadyFinished{std::move(*r)};
+    // Left queued in a durable store by stop(): not live in this process, cancelled here.
+    r->status = PlanStatus::kCancelled;
+    r->finished_at = unix_now();
+    ++r->version;
+    s->store->finish(*r, std::nullopt);
+    ++s->cancelled;
+    return Cancelled{std::move(*r)};
   }
   std::shared_ptr<Job> job = it->second;
-  job->cancel_requested = true;
   job->cancel = true;
   s->remove_from_dispatch(job);
   if (job->running_tasks == 0) {
@@ -568,18 +549,13 @@ CancelResult PlanService::cancel(const std::string& id, PlanRecord* record) {
   } else {
     s->done_cv.wait_for(lock, s->options.cancel_wait, [&] { return job->finalized; });
   }
-  if (record) *record = job->record;
-  return CancelResult::kCancelled;
+  return Cancelled{job->record};
 }
 
-PlanPage PlanService::list(std::optional<PlanStatus> status, std::size_t limit, const std::string& cursor,
-                           const std::optional<std::string>& owner) const {
-  std::optional<PlanKey> after;
-  if (!cursor.empty()) after = decode_cursor(cursor);
-  return impl_->state->store->list(status, std::clamp<std::size_t>(limit, 1, 1000), after, owner);
+PlanPage PlanService::list(std::optional<PlanStatus> status, std::size_t limit, const std::optional<PlanKey>& after,
+                           const Owner& viewer) const {
+  return impl_->state->store->list(status, std::clamp<std::size_t>(limit, 1, 1000), after, viewer);
 }
-
-std::optional<std::string> PlanService::owner(const std::string& id) const { return impl_->state->store->owner(id); }
 
 std::unique_ptr<PlanService::Watch> PlanService::watch(const std::string& id, std::uint64_t seen_version,
                                                        std::function<void(std::optional<PlanRecord>)> notify) {

@@ -12,15 +12,20 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <variant>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
-#include "api/problem.h"
-
 namespace vigil::server {
 
 class PlanStore;  // server/plan_store.h
+
+// Whose plans: the owner name of the API key a request came with, or nullopt when the server runs
+// without API keys. A plan submitted without an owner has none; a reader without an owner sees
+// every plan, a reader with one only the plans of that owner.
+using Owner = std::optional<std::string>;
 
 enum class PlanStatus { kQueued, kRunning, kSucceeded, kFailed, kCancelled };
 
@@ -49,7 +54,11 @@ struct PlanRecord {
   std::optional<double> started_at, finished_at;
   std::optional<nlohmann::json> error;  // an RFC 9457 problem document when failed
   std::uint64_t version = 0;            // increases with every change of the record
+  Owner owner;                          // who submitted it; not part of the status document
 };
+
+// Whether `viewer` may see `record` (see Owner).
+inline bool visible_to(const PlanRecord& record, const Owner& viewer) { return !viewer || record.owner == viewer; }
 
 // The status document: {id, status, progress: {workers_done, workers_total, workers: [{id,
 // iteration, objective}]}, created_at, started_at, finished_at, error?} with ISO-8601 UTC times.
@@ -58,9 +67,10 @@ nlohmann::json status_document(const PlanRecord& record);
 struct PlanServiceOptions {
   // CPU threads that run plans; the workers of one roster are planned in parallel on them.
   int threads = 2;
-  // Plans accepted but not yet started. When full, submit() throws QueueFull (HTTP 503).
+  // Plans accepted but not yet started. When full, submit() answers QueueFull.
   std::size_t queue_limit = 64;
-  // Finished plans kept in memory (oldest evicted first; issue 5 makes this durable).
+  // Finished plans the in-memory store keeps (the earliest finished evicted first); unused with
+  // an explicit store.
   std::size_t retained_plans = 10000;
   // Progress (optimizer iterations) bumps a record's version at most once per interval; status
   // changes and finished workers always do.
@@ -74,29 +84,46 @@ struct PlanServiceOptions {
   std::shared_ptr<PlanStore> store;
 };
 
-// submit() on a full queue. `retry_after` is a hint for the Retry-After header.
-struct QueueFull : std::runtime_error {
-  explicit QueueFull(std::chrono::seconds retry_after)
-      : std::runtime_error("the plan queue is full"), retry_after(retry_after) {}
-  std::chrono::seconds retry_after;
+// What submit() did. Refusals leave no record.
+struct Submitted {
+  PlanRecord record;
+  bool replayed = false;  // an earlier plan with the same Idempotency-Key and request
 };
-
-// submit() after stop() (HTTP 503): the service is shutting down.
-struct ServiceUnavailable : api::ProblemError {
-  ServiceUnavailable();
+struct QueueFull {  // the queue holds queue_limit plans
+  std::chrono::seconds retry_after;  // when the oldest queued plan is expected to start
 };
-
-// submit() with an Idempotency-Key already used for a different request (HTTP 422).
-struct IdempotencyKeyReused : api::ProblemError {
-  explicit IdempotencyKeyReused(const std::string& plan_id);
+struct ServiceUnavailable {};  // after stop(): the service accepts no new plans
+struct IdempotencyConflict {   // the key was used for a different request
+  std::string plan_id;         // the plan submitted with it
 };
+using SubmitOutcome = std::variant<Submitted, QueueFull, ServiceUnavailable, IdempotencyConflict>;
 
-enum class CancelResult { kCancelled, kAlreadyFinished, kNotFound };
+// What cancel() did.
+struct Cancelled {
+  PlanRecord record;  // "cancelled", or still "running" when its optimizers took longer than cancel_wait
+};
+struct AlreadyFinished {
+  PlanRecord record;
+};
+struct PlanNotFound {};
+using CancelOutcome = std::variant<Cancelled, AlreadyFinished, PlanNotFound>;
 
 struct PlanPage {
   std::vector<PlanRecord> items;   // newest first
   std::optional<std::string> next_cursor;
 };
+
+// The order of lists: newest first by (created_at in whole microseconds, id).
+struct PlanKey {
+  std::int64_t created_us = 0;
+  std::string id;
+  friend auto operator<=>(const PlanKey&, const PlanKey&) = default;
+};
+PlanKey plan_key(const PlanRecord& record);
+// next_cursor of a page ending with `last`: 16 hex digits of created_us, then the id.
+std::string encode_cursor(const PlanKey& last);
+// nullopt for anything encode_cursor cannot have produced.
+std::optional<PlanKey> decode_cursor(std::string_view cursor);
 
 // Counters for GET /metrics.
 struct PlanServiceMetrics {
@@ -113,35 +140,28 @@ class PlanService {
   PlanService(const PlanService&) = delete;
   PlanService& operator=(const PlanService&) = delete;
 
-  // Validates the plan request (throws api::ProblemError: InvalidRequest 422 naming each field)
-  // and queues it. Throws QueueFull when the queue holds queue_limit plans, ServiceUnavailable
-  // after stop(). Invalid or refused requests leave no record.
+  // Validates the plan request (throws api::InvalidRequest naming each field: an invalid request
+  // leaves no record) and queues it, owned by `owner`.
   //
-  // With an idempotency_key (the Idempotency-Key header): when a stored plan was submitted with the
-  // same key and an equal request, that plan's current record is returned (and *replayed set)
-  // instead of queueing another; with a different request, throws IdempotencyKeyReused (422).
-  // Keys live as long as their plans (in a durable store, across restarts).
-  // `owner` (the API key's name, "" without keys) is stored with the plan; keys are per owner.
-  PlanRecord submit(const nlohmann::json& request, const std::optional<std::string>& idempotency_key = std::nullopt,
-                    bool* replayed = nullptr, const std::string& owner = "");
-  // The owner a plan was submitted by; nullopt for an unknown plan.
-  std::optional<std::string> owner(const std::string& id) const;
+  // With an idempotency_key (the Idempotency-Key header): when a stored plan of the same owner was
+  // submitted with the same key and an equal request, that plan's current record is the answer
+  // (replayed) instead of a new plan; with a different request, IdempotencyConflict. Keys live as
+  // long as their plans (in a durable store, across restarts).
+  SubmitOutcome submit(const nlohmann::json& request, const std::optional<std::string>& idempotency_key,
+                       const Owner& owner);
 
   std::optional<PlanRecord> get(const std::string& id) const;
   // The plan JSON (api::run_optimization's document) of a succeeded plan; nullopt otherwise.
   std::optional<nlohmann::json> result(const std::string& id) const;
   // A queued plan is cancelled at once; a running one stops between optimizer iterations (well
-  // within 200 ms) and is recorded as cancelled; `record` receives the updated record. For a
-  // running plan cancel() blocks until its optimizers have returned, at most cancel_wait (normally
-  // a few ms); should they take longer, `record` still says "running" and the "cancelled" record
-  // follows (watch it). kAlreadyFinished fills `record` with the finished record.
-  CancelResult cancel(const std::string& id, PlanRecord* record);
-  // limit in 1..1000 (clamped); cursor "" for the first page, else a previous page's next_cursor
-  // (opaque; next_cursor is absent on the last page). Throws std::invalid_argument for a
-  // malformed cursor.
-  // With `owner`, only the plans that owner submitted.
-  PlanPage list(std::optional<PlanStatus> status, std::size_t limit, const std::string& cursor,
-                const std::optional<std::string>& owner = std::nullopt) const;
+  // within 200 ms) and is recorded as cancelled. For a running plan cancel() blocks until its
+  // optimizers have returned, at most cancel_wait (normally a few ms); should they take longer, the
+  // record in Cancelled still says "running" and the "cancelled" record follows (watch it).
+  CancelOutcome cancel(const std::string& id);
+  // Newest first; limit in 1..1000 (clamped); `after`: the last record of the previous page
+  // (decode_cursor of its next_cursor), nullopt for the first page. Only what `viewer` may see.
+  PlanPage list(std::optional<PlanStatus> status, std::size_t limit, const std::optional<PlanKey>& after,
+                const Owner& viewer) const;
 
   // Calls `notify` once, from some internal thread, as soon as the record's version is greater
   // than `seen_version` (at once if it already is), or with nullopt if the plan is unknown. The

@@ -8,7 +8,7 @@ namespace vigil::server {
 
 namespace {
 
-bool is_lower_hex(const std::string& s) {
+bool is_lower_hex(std::string_view s) {
   for (char c : s)
     if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) return false;
   return true;
@@ -26,25 +26,23 @@ std::string encode_cursor(const PlanKey& last) {
   return std::string(buf) + last.id;
 }
 
-PlanKey decode_cursor(const std::string& cursor) {
+std::optional<PlanKey> decode_cursor(std::string_view cursor) {
   // 16 hex digits of a non-negative microsecond count, then a 32-hex-digit plan id.
-  if (cursor.size() != 48 || !is_lower_hex(cursor)) throw std::invalid_argument("malformed cursor");
-  const unsigned long long us = std::stoull(cursor.substr(0, 16), nullptr, 16);
-  if (us > static_cast<unsigned long long>(INT64_MAX)) throw std::invalid_argument("malformed cursor");
-  return {static_cast<std::int64_t>(us), cursor.substr(16)};
+  if (cursor.size() != 48 || !is_lower_hex(cursor)) return std::nullopt;
+  const unsigned long long us = std::stoull(std::string(cursor.substr(0, 16)), nullptr, 16);
+  if (us > static_cast<unsigned long long>(INT64_MAX)) return std::nullopt;
+  return PlanKey{static_cast<std::int64_t>(us), std::string(cursor.substr(16))};
 }
 
 void InMemoryPlanStore::insert(const PlanRecord& record, const nlohmann::json& request,
-                               const std::optional<std::string>& idempotency_key, const std::string& owner) {
+                               const std::optional<std::string>& idempotency_key) {
   std::lock_guard<std::mutex> lock(mutex_);
-  const std::string scoped_key = idempotency_key ? owner + '\n' + *idempotency_key : std::string();
-  if (idempotency_key && by_key_.count(scoped_key))
+  if (idempotency_key && by_key_.count({record.owner, *idempotency_key}))
     throw std::logic_error("Idempotency-Key " + *idempotency_key + " is already stored");
-  auto [it, inserted] =
-      plans_.try_emplace(record.id, Entry{record, request, std::nullopt, idempotency_key, owner});
+  auto [it, inserted] = plans_.try_emplace(record.id, Entry{record, request, std::nullopt, idempotency_key});
   if (!inserted) throw std::logic_error("plan " + record.id + " is already stored");
   order_.insert(plan_key(record));
-  if (idempotency_key) by_key_[scoped_key] = record.id;
+  if (idempotency_key) by_key_[{record.owner, *idempotency_key}] = record.id;
 }
 
 void InMemoryPlanStore::update(const PlanRecord& record) {
@@ -65,7 +63,7 @@ void InMemoryPlanStore::finish(const PlanRecord& record, std::optional<nlohmann:
     auto old = plans_.find(finished_.front());
     if (old != plans_.end()) {
       order_.erase(plan_key(old->second.record));
-      if (old->second.idempotency_key) by_key_.erase(old->second.owner + '\n' + *old->second.idempotency_key);
+      if (old->second.idempotency_key) by_key_.erase({old->second.record.owner, *old->second.idempotency_key});
       plans_.erase(old);
     }
     finished_.pop_front();
@@ -87,15 +85,14 @@ std::optional<nlohmann::json> InMemoryPlanStore::result(const std::string& id) c
 }
 
 PlanPage InMemoryPlanStore::list(std::optional<PlanStatus> status, std::size_t limit,
-                                 const std::optional<PlanKey>& after, const std::optional<std::string>& owner) const {
+                                 const std::optional<PlanKey>& after, const Owner& viewer) const {
   PlanPage page;
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = after ? order_.upper_bound(*after) : order_.begin();  // strictly older than `after`
   for (; it != order_.end(); ++it) {
-    const Entry& e = plans_.at(it->id);
-    const PlanRecord& r = e.record;
+    const PlanRecord& r = plans_.at(it->id).record;
     if (status && r.status != *status) continue;
-    if (owner && e.owner != *owner) continue;
+    if (!visible_to(r, viewer)) continue;
     if (page.items.size() == limit) {
       page.next_cursor = encode_cursor(plan_key(page.items.back()));
       break;
@@ -115,17 +112,10 @@ std::vector<StoredPlan> InMemoryPlanStore::unfinished() const {
   return out;
 }
 
-std::optional<std::string> InMemoryPlanStore::owner(const std::string& id) const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  auto it = plans_.find(id);
-  if (it == plans_.end()) return std::nullopt;
-  return it->second.owner;
-}
-
-std::optional<StoredPlan> InMemoryPlanStore::find_by_idempotency_key(const std::string& owner,
+std::optional<StoredPlan> InMemoryPlanStore::find_by_idempotency_key(const Owner& owner,
                                                                      const std::string& key) const {
   std::lock_guard<std::mutex> lock(mutex_);
-  auto k = by_key_.find(owner + '\n' + key);
+  auto k = by_key_.find({owner, key});
   if (k == by_key_.end()) return std::nullopt;
   const Entry& e = plans_.at(k->second);
   return StoredPlan{e.record, e.request};

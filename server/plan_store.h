@@ -1,21 +1,41 @@
 // Where plan records, their requests and results live: the seam between the plan service (queue,
 // threads, cancellation, watches) and persistence. PlanService writes every change of a record
-// through to its store and answers get/result/list from it, so a durable store (SQLite, issue 5)
-// or a networked one replaces InMemoryPlanStore without touching the service's callers.
+// through to its store and answers get/result/list from it.
+//
+// The contract every store keeps (tests/server/plan_store_contract_test.cpp checks it for each):
+// - Writes. insert() of a new plan, then update()s of its unfinished versions, then one finish().
+//   A read that starts after a write has returned sees it (or, for a durable store, a restarted
+//   process does: a durable store has committed the write when the call returns). update() and
+//   finish() of an unknown id are ignored; insert() of a known id, or with an Idempotency-Key the
+//   owner already used, throws.
+// - Reads return the last version written. get() and result() of an unknown id, and result() of a
+//   plan finished without one, are nullopt.
+// - Order. list() is newest first by PlanKey (created_at in whole microseconds, then id); a page
+//   holds the `limit` records after `after` that pass the filters, next_cursor set exactly when
+//   more follow. unfinished() is oldest first.
+// - Restarts. For a durable store, unfinished() after a restart returns every queued or running
+//   plan with its request: what PlanService re-queues. A store that is not durable starts empty.
+// - Idempotency keys are unique per owner (an ownerless plan's key is scoped to ownerless plans)
+//   and are found as long as their plan is stored.
+// - Retention. Unfinished plans are never removed. Finished ones may be: InMemoryPlanStore keeps
+//   the `retained_plans` most recently finished, SqlitePlanStore those finished within its
+//   retention.
 //
 // Thread-safety: every member function may be called from any thread. PlanService serializes its
-// writes for one plan (insert, then updates, then finish) and calls them with its own lock held, so
-// they should be quick; reads come from the HTTP threads concurrently with writes.
+// writes for one plan and calls them with its own lock held, so they should be quick; reads come
+// from the HTTP threads concurrently with writes.
 #pragma once
 
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <set>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -23,18 +43,6 @@
 #include "server/plan_service.h"
 
 namespace vigil::server {
-
-// The order of list(): newest first by (created_at in whole microseconds, id).
-struct PlanKey {
-  std::int64_t created_us = 0;
-  std::string id;
-  friend auto operator<=>(const PlanKey&, const PlanKey&) = default;
-};
-PlanKey plan_key(const PlanRecord& record);
-// next_cursor of a page ending with `last`: 16 hex digits of created_us, then the id.
-std::string encode_cursor(const PlanKey& last);
-// Throws std::invalid_argument for anything encode_cursor cannot have produced.
-PlanKey decode_cursor(const std::string& cursor);
 
 struct StoredPlan {
   PlanRecord record;
@@ -50,11 +58,10 @@ class PlanStore {
   // of recording them as cancelled.
   virtual bool durable() const = 0;
 
-  // A newly accepted plan (status queued), with the Idempotency-Key it was submitted with, if any
-  // (unique among one owner's stored plans), and its owner (the API key's name; "" without keys).
+  // A newly accepted plan (status queued, owned by record.owner), with the Idempotency-Key it was
+  // submitted with, if any.
   virtual void insert(const PlanRecord& record, const nlohmann::json& request,
-                      const std::optional<std::string>& idempotency_key = std::nullopt,
-                      const std::string& owner = "") = 0;
+                      const std::optional<std::string>& idempotency_key) = 0;
   // A new version of a known, unfinished record (started, progress, re-queued). Called at most
   // about ten times a second per running plan.
   virtual void update(const PlanRecord& record) = 0;
@@ -63,18 +70,15 @@ class PlanStore {
 
   virtual std::optional<PlanRecord> get(const std::string& id) const = 0;
   virtual std::optional<nlohmann::json> result(const std::string& id) const = 0;
-  // Newest first, optionally only those with `status`; at most `limit` records older than `after`
-  // (the last record of the previous page), with next_cursor set when more follow.
-  // With `owner`, only that owner's plans.
+  // Newest first, optionally only those with `status` and those `viewer` may see (visible_to); at
+  // most `limit` records older than `after` (the last record of the previous page), with
+  // next_cursor set when more follow.
   virtual PlanPage list(std::optional<PlanStatus> status, std::size_t limit, const std::optional<PlanKey>& after,
-                        const std::optional<std::string>& owner = std::nullopt) const = 0;
+                        const Owner& viewer) const = 0;
   // Queued and running plans with their requests, oldest first: what a restart must plan again.
   virtual std::vector<StoredPlan> unfinished() const = 0;
   // The stored plan `owner` submitted with this Idempotency-Key, if any.
-  virtual std::optional<StoredPlan> find_by_idempotency_key(const std::string& owner,
-                                                            const std::string& key) const = 0;
-  // The owner a plan was inserted with; nullopt for an unknown plan.
-  virtual std::optional<std::string> owner(const std::string& id) const = 0;
+  virtual std::optional<StoredPlan> find_by_idempotency_key(const Owner& owner, const std::string& key) const = 0;
 };
 
 // Records in memory: not durable. Keeps at most `retained_plans` finished plans, evicting the
@@ -85,17 +89,15 @@ class InMemoryPlanStore : public PlanStore {
 
   bool durable() const override { return false; }
   void insert(const PlanRecord& record, const nlohmann::json& request,
-              const std::optional<std::string>& idempotency_key = std::nullopt,
-              const std::string& owner = "") override;
+              const std::optional<std::string>& idempotency_key) override;
   void update(const PlanRecord& record) override;
   void finish(const PlanRecord& record, std::optional<nlohmann::json> result) override;
   std::optional<PlanRecord> get(const std::string& id) const override;
   std::optional<nlohmann::json> result(const std::string& id) const override;
   PlanPage list(std::optional<PlanStatus> status, std::size_t limit, const std::optional<PlanKey>& after,
-                const std::optional<std::string>& owner = std::nullopt) const override;
+                const Owner& viewer) const override;
   std::vector<StoredPlan> unfinished() const override;
-  std::optional<StoredPlan> find_by_idempotency_key(const std::string& owner, const std::string& key) const override;
-  std::optional<std::string> owner(const std::string& id) const override;
+  std::optional<StoredPlan> find_by_idempotency_key(const Owner& owner, const std::string& key) const override;
 
   std::size_t size() const;
 
@@ -105,14 +107,13 @@ class InMemoryPlanStore : public PlanStore {
     nlohmann::json request;
     std::optional<nlohmann::json> result;
     std::optional<std::string> idempotency_key;
-    std::string owner;
   };
   mutable std::mutex mutex_;
   std::size_t retained_;
   std::unordered_map<std::string, Entry> plans_;
   std::set<PlanKey, std::greater<>> order_;  // newest first
   std::deque<std::string> finished_;                      // in finishing order, for eviction
-  std::unordered_map<std::string, std::string> by_key_;   // owner '\n' Idempotency-Key -> id
+  std::map<std::pair<Owner, std::string>, std::string> by_key_;  // (owner, Idempotency-Key) -> id
 };
 
 }  // namespace vigil::server

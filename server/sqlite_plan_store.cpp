@@ -43,6 +43,16 @@ class Stmt {
   sqlite3_stmt* stmt_ = nullptr;
 };
 
+// The owner column: "" for a plan without an owner (the schema predates Owner).
+std::string owner_column(const Owner& owner) { return owner.value_or(""); }
+
+// A record from a row's record JSON and owner columns.
+PlanRecord read_record(const Stmt& s, int record_column, int owner_column) {
+  PlanRecord r = record_from_json(nlohmann::json::parse(s.text(record_column)));
+  if (!s.is_null(owner_column) && !s.text(owner_column).empty()) r.owner = s.text(owner_column);
+  return r;
+}
+
 double now_seconds() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
@@ -206,7 +216,7 @@ std::size_t SqlitePlanStore::purge_expired() {
 }
 
 void SqlitePlanStore::insert(const PlanRecord& record, const nlohmann::json& request,
-                             const std::optional<std::string>& idempotency_key, const std::string& owner) {
+                             const std::optional<std::string>& idempotency_key) {
   std::lock_guard<std::mutex> lock(mutex_);
   Stmt s(db_,
          "INSERT INTO plans(id, created_us, status, record, request, idempotency_key, owner) "
@@ -218,7 +228,7 @@ void SqlitePlanStore::insert(const PlanRecord& record, const nlohmann::json& req
   s.bind(5, request.dump());
   if (idempotency_key) s.bind(6, *idempotency_key);
   else s.bind_null(6);
-  s.bind(7, owner);
+  s.bind(7, owner_column(record.owner));
   s.step();
 }
 
@@ -245,10 +255,10 @@ void SqlitePlanStore::finish(const PlanRecord& record, std::optional<nlohmann::j
 
 std::optional<PlanRecord> SqlitePlanStore::get(const std::string& id) const {
   std::lock_guard<std::mutex> lock(mutex_);
-  Stmt s(db_, "SELECT record FROM plans WHERE id = ?");
+  Stmt s(db_, "SELECT record, owner FROM plans WHERE id = ?");
   s.bind(1, id);
   if (!s.step()) return std::nullopt;
-  return record_from_json(nlohmann::json::parse(s.text(0)));
+  return read_record(s, 0, 1);
 }
 
 std::optional<nlohmann::json> SqlitePlanStore::result(const std::string& id) const {
@@ -260,12 +270,12 @@ std::optional<nlohmann::json> SqlitePlanStore::result(const std::string& id) con
 }
 
 PlanPage SqlitePlanStore::list(std::optional<PlanStatus> status, std::size_t limit,
-                               const std::optional<PlanKey>& after, const std::optional<std::string>& owner) const {
+                               const std::optional<PlanKey>& after, const Owner& viewer) const {
   PlanPage page;
   std::lock_guard<std::mutex> lock(mutex_);
   // One more than `limit` tells whether another page follows.
   Stmt s(db_,
-         "SELECT record FROM plans WHERE (?1 IS NULL OR status = ?1) AND "
+         "SELECT record, owner FROM plans WHERE (?1 IS NULL OR status = ?1) AND "
          "(?2 IS NULL OR created_us < ?2 OR (created_us = ?2 AND id < ?3)) AND (?5 IS NULL OR owner = ?5) "
          "ORDER BY created_us DESC, id DESC LIMIT ?4");
   if (status) s.bind(1, std::string(to_string(*status)));
@@ -278,14 +288,14 @@ PlanPage SqlitePlanStore::list(std::optional<PlanStatus> status, std::size_t lim
     s.bind_null(3);
   }
   s.bind(4, static_cast<std::int64_t>(limit) + 1);
-  if (owner) s.bind(5, *owner);
+  if (viewer) s.bind(5, *viewer);
   else s.bind_null(5);
   while (s.step()) {
     if (page.items.size() == limit) {
       page.next_cursor = encode_cursor(plan_key(page.items.back()));
       break;
     }
-    page.items.push_back(record_from_json(nlohmann::json::parse(s.text(0))));
+    page.items.push_back(read_record(s, 0, 1));
   }
   return page;
 }
@@ -294,29 +304,19 @@ std::vector<StoredPlan> SqlitePlanStore::unfinished() const {
   std::vector<StoredPlan> out;
   std::lock_guard<std::mutex> lock(mutex_);
   Stmt s(db_,
-         "SELECT record, request FROM plans WHERE status IN ('queued', 'running') "
+         "SELECT record, request, owner FROM plans WHERE status IN ('queued', 'running') "
          "ORDER BY created_us ASC, id ASC");
-  while (s.step())
-    out.push_back({record_from_json(nlohmann::json::parse(s.text(0))), nlohmann::json::parse(s.text(1))});
+  while (s.step()) out.push_back({read_record(s, 0, 2), nlohmann::json::parse(s.text(1))});
   return out;
 }
 
-std::optional<std::string> SqlitePlanStore::owner(const std::string& id) const {
+std::optional<StoredPlan> SqlitePlanStore::find_by_idempotency_key(const Owner& owner, const std::string& key) const {
   std::lock_guard<std::mutex> lock(mutex_);
-  Stmt s(db_, "SELECT owner FROM plans WHERE id = ?");
-  s.bind(1, id);
-  if (!s.step()) return std::nullopt;
-  return s.text(0);
-}
-
-std::optional<StoredPlan> SqlitePlanStore::find_by_idempotency_key(const std::string& owner,
-                                                                   const std::string& key) const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  Stmt s(db_, "SELECT record, request FROM plans WHERE owner = ? AND idempotency_key = ?");
-  s.bind(1, owner);
+  Stmt s(db_, "SELECT record, request, owner FROM plans WHERE owner = ? AND idempotency_key = ?");
+  s.bind(1, owner_column(owner));
   s.bind(2, key);
   if (!s.step()) return std::nullopt;
-  return StoredPlan{record_from_json(nlohmann::json::parse(s.text(0))), nlohmann::json::parse(s.text(1))};
+  return StoredPlan{read_record(s, 0, 2), nlohmann::json::parse(s.text(1))};
 }
 
 }  // namespace vigil::server

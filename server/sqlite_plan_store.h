@@ -4,7 +4,8 @@
 // result are stored; finished plans older than the retention are deleted at start and hourly.
 //
 // Schema (PRAGMA user_version 1): plans(id PRIMARY KEY, created_us, status, finished_at, record JSON,
-// request JSON, result JSON, idempotency_key, owner). A database of a newer schema is refused.
+// request JSON, result JSON, idempotency_key, owner: "" for none). A database of a newer schema is
+// refused.
 //
 // Thread-safety: one connection behind a mutex; every member may be called from any thread.
 #pragma once
@@ -41,17 +42,15 @@ class SqlitePlanStore : public PlanStore {
 
   bool durable() const override { return true; }
   void insert(const PlanRecord& record, const nlohmann::json& request,
-              const std::optional<std::string>& idempotency_key = std::nullopt,
-              const std::string& owner = "") override;
+              const std::optional<std::string>& idempotency_key) override;
   void update(const PlanRecord& record) override;
   void finish(const PlanRecord& record, std::optional<nlohmann::json> result) override;
   std::optional<PlanRecord> get(const std::string& id) const override;
   std::optional<nlohmann::json> result(const std::string& id) const override;
   PlanPage list(std::optional<PlanStatus> status, std::size_t limit, const std::optional<PlanKey>& after,
-                const std::optional<std::string>& owner = std::nullopt) const override;
+                const Owner& viewer) const override;
   std::vector<StoredPlan> unfinished() const override;
-  std::optional<StoredPlan> find_by_idempotency_key(const std::string& owner, const std::string& key) const override;
-  std::optional<std::string> owner(const std::string& id) const override;
+  std::optional<StoredPlan> find_by_idempotency_key(const Owner& owner, const std::string& key) const override;
 
   // Deletes finished plans that finished more than `retention` before now; returns how many.
   std::size_t purge_expired();
@@ -71,7 +70,8 @@ class SqlitePlanStore : public PlanStore {
   std::thread purger_;
 };
 
-// The record as stored (all fields, plain numbers for times); record_from_json inverts it.
+// The record as stored (all fields but the owner, which has its column; plain numbers for times);
+// record_from_json inverts it.
 nlohmann::json record_to_json(const PlanRecord& record);
 PlanRecord record_from_json(const nlohmann::json& j);
 

@@ -1,17 +1,19 @@
 #include "server/web_assets.h"
 
-#include <array>
-
 namespace vigil::server {
 
+const std::vector<WebAsset>& web_assets() {
+  static const std::vector<WebAsset> assets = {
+      {"/", "text/html; charset=utf-8", web::web_index_html(), "The web page"},
+      {"/app.js", "text/javascript; charset=utf-8", web::web_app_js(), "The web page's script"},
+      {"/app.css", "text/css; charset=utf-8", web::web_app_css(), "The web page's style sheet"},
+      {"/favicon.svg", "image/svg+xml", web::web_favicon_svg(), "The web page's icon"},
+  };
+  return assets;
+}
+
 const WebAsset* find_web_asset(std::string_view path) {
-  static const std::array<WebAsset, 4> assets = {{
-      {"/", "text/html; charset=utf-8", web::web_index_html()},
-      {"/app.js", "text/javascript; charset=utf-8", web::web_app_js()},
-      {"/app.css", "text/css; charset=utf-8", web::web_app_css()},
-      {"/favicon.svg", "image/svg+xml", web::web_favicon_svg()},
-  }};
-  for (const WebAsset& a : assets)
+  for (const WebAsset& a : web_assets())
     if (a.path == path) return &a;
   return nullptr;
 }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string_view>
+#include <vector>
 
 namespace vigil::server {
 
@@ -12,8 +13,11 @@ struct WebAsset {
   std::string_view path;          // "/", "/app.js", ...
   std::string_view content_type;  // with charset for text
   std::string_view body;
+  std::string_view summary;       // for the route table
 };
 
+// Every asset, the page first.
+const std::vector<WebAsset>& web_assets();
 // The asset served at `path`, or nullptr.
 const WebAsset* find_web_asset(std::string_view path);
 

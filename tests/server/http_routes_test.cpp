@@ -49,7 +49,6 @@ struct Fixture {
     r.method = method;
     r.target = target;
     r.content_type = body.empty() && method != "POST" ? "" : content_type;
-    r.has_body = !body.empty();
     r.body = body;
     return router.route(r);
   }
@@ -77,7 +76,6 @@ struct Fixture {
     r.content_type = content_type;
     r.accept = accept;
     r.idempotency_key = std::move(key);
-    r.has_body = !body.empty();
     r.body = body;
     return respond(r);
   }
@@ -158,9 +156,9 @@ TEST_CASE("POST bodies must be application/json in UTF-8", "[server][http]") {
   CHECK(f.respond("POST", "/v1/simulations", "{}", "application/json").status == 422);
   CHECK(f.respond("POST", "/v1/simulations", "{}", "Application/JSON;charset=\"utf-8\"").status == 422);
   CHECK(f.respond("POST", "/v1/simulations", "{}", "application/json; foo=bar").status == 422);
-  CHECK(f.router.precheck("POST", "/v1/simulations", "text/csv")->status == 415);
-  CHECK(f.router.precheck("POST", "/v1/nothing", "application/json")->status == 404);
-  CHECK(!f.router.precheck("POST", "/v1/plans", "application/json"));
+  CHECK(f.router.precheck("POST", "/v1/simulations", "text/csv", "")->status == 415);
+  CHECK(f.router.precheck("POST", "/v1/nothing", "application/json", "")->status == 404);
+  CHECK(!f.router.precheck("POST", "/v1/plans", "application/json", ""));
 }
 
 TEST_CASE("bodies: malformed JSON is 400, invalid requests 422 with pointers", "[server][http]") {
@@ -418,12 +416,12 @@ TEST_CASE("POST /v1/simulations negotiates JSON or SVG by Accept", "[server][htt
 
 TEST_CASE("text/csv is taken only by POST /v1/plans", "[server][http]") {
   Fixture f;
-  CHECK(!f.router.precheck("POST", "/v1/plans", "text/csv"));
-  CHECK(!f.router.precheck("POST", "/v1/plans?timezone=Europe/Berlin", "Text/CSV; charset=UTF-8"));
-  CHECK(f.router.precheck("POST", "/v1/plans", "text/csv; charset=latin1")->status == 415);
-  CHECK(f.router.precheck("POST", "/v1/plans", "text/plain")->status == 415);
-  CHECK(header(*f.router.precheck("POST", "/v1/plans", "text/plain"), "Accept-Post") == "application/json, text/csv");
-  const auto sim = f.router.precheck("POST", "/v1/simulations", "text/csv");
+  CHECK(!f.router.precheck("POST", "/v1/plans", "text/csv", ""));
+  CHECK(!f.router.precheck("POST", "/v1/plans?timezone=Europe/Berlin", "Text/CSV; charset=UTF-8", ""));
+  CHECK(f.router.precheck("POST", "/v1/plans", "text/csv; charset=latin1", "")->status == 415);
+  CHECK(f.router.precheck("POST", "/v1/plans", "text/plain", "")->status == 415);
+  CHECK(header(*f.router.precheck("POST", "/v1/plans", "text/plain", ""), "Accept-Post") == "application/json, text/csv");
+  const auto sim = f.router.precheck("POST", "/v1/simulations", "text/csv", "");
   REQUIRE(sim);
   CHECK(sim->status == 415);
   CHECK(header(*sim, "Accept-Post") == "application/json");
@@ -462,7 +460,7 @@ TEST_CASE("CSV rosters: query parameters are 400, body errors 422 with CSV point
     for (const json& e : p["errors"]) pointers.push_back(e["pointer"]);
     CHECK_THAT(pointers, Catch::VectorContains(pointer));
   }
-  CHECK(f.plans.list(std::nullopt, 10, "").items.empty());  // nothing was queued
+  CHECK(f.plans.list(std::nullopt, 10, std::nullopt, std::nullopt).items.empty());  // nothing was queued
 }
 
 TEST_CASE("a CSV roster is submitted like its JSON request, Idempotency-Key included", "[server][http]") {

@@ -20,12 +20,15 @@
 
 using nlohmann::json;
 using namespace std::chrono_literals;
-using vigil::server::CancelResult;
+using vigil::server::AlreadyFinished;
+using vigil::server::Cancelled;
 using vigil::server::InMemoryPlanStore;
+using vigil::server::PlanNotFound;
 using vigil::server::PlanRecord;
 using vigil::server::PlanService;
 using vigil::server::PlanServiceOptions;
 using vigil::server::PlanStatus;
+using vigil::server::Submitted;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -59,6 +62,22 @@ PlanServiceOptions options(int threads, std::size_t queue_limit = 64) {
   o.queue_limit = queue_limit;
   o.progress_interval = 10ms;  // so that a running plan shows progress early, however fast it is
   return o;
+}
+
+// Submits without an Idempotency-Key or owner; the plan must be accepted.
+PlanRecord accept(PlanService& service, const json& request) {
+  auto outcome = service.submit(request, std::nullopt, std::nullopt);
+  REQUIRE(std::holds_alternative<Submitted>(outcome));
+  CHECK_FALSE(std::get<Submitted>(outcome).replayed);
+  return std::get<Submitted>(outcome).record;
+}
+
+// The record of a cancel() that must say Cancelled, or of one that must say AlreadyFinished.
+template <typename Outcome>
+PlanRecord cancel_as(PlanService& service, const std::string& id) {
+  auto outcome = service.cancel(id);
+  REQUIRE(std::holds_alternative<Outcome>(outcome));
+  return std::get<Outcome>(outcome).record;
 }
 
 PlanRecord wait_until(const PlanService& service, const std::string& id,
@@ -139,7 +158,7 @@ TEST_CASE("plan service: a plan runs to success and its result is the optimize o
   PlanService service(options(2));
   REQUIRE(service.ready());
   const json request = small_request();
-  const PlanRecord submitted = service.submit(request);
+  const PlanRecord submitted = accept(service, request);
   CHECK(submitted.status == PlanStatus::kQueued);
   CHECK(submitted.id.size() == 32);
   CHECK(submitted.id.find_first_not_of("0123456789abcdef") == std::string::npos);
@@ -178,7 +197,7 @@ TEST_CASE("plan service: a plan runs to success and its result is the optimize o
 
   // Ids are fresh random 128-bit values.
   std::set<std::string> ids{submitted.id};
-  for (int i = 0; i < 3; ++i) ids.insert(service.submit(small_request()).id);
+  for (int i = 0; i < 3; ++i) ids.insert(accept(service, small_request()).id);
   CHECK(ids.size() == 4);
 }
 
@@ -188,7 +207,7 @@ TEST_CASE("plan service: an invalid request is refused with pointers and leaves 
   bad["workers"][0]["shifts"][1]["end"] = "2026-03-03T07:00:00";  // no offset
   bad["objective"] = "speed";
   try {
-    service.submit(bad);
+    service.submit(bad, std::nullopt, std::nullopt);
     FAIL("accepted an invalid request");
   } catch (const vigil::api::InvalidRequest& e) {
     CHECK(e.status() == 422);
@@ -197,31 +216,28 @@ TEST_CASE("plan service: an invalid request is refused with pointers and leaves 
     CHECK(pointers.count("/workers/0/shifts/1/end") == 1);
     CHECK(pointers.count("/objective") == 1);
   }
-  CHECK_THROWS_AS(service.submit(json::array()), vigil::api::InvalidRequest);
-  CHECK(service.list(std::nullopt, 100, "").items.empty());
+  CHECK_THROWS_AS(service.submit(json::array(), std::nullopt, std::nullopt), vigil::api::InvalidRequest);
+  CHECK(service.list(std::nullopt, 100, std::nullopt, std::nullopt).items.empty());
   CHECK(service.metrics().queue_depth == 0);
 }
 
 TEST_CASE("plan service: a full queue refuses plans, cancel of queued, running and finished plans",
           "[server][plans]") {
   PlanService service(options(1, 1));
-  const PlanRecord running = service.submit(long_request());
+  const PlanRecord running = accept(service, long_request());
   wait_until(service, running.id, iterating);
-  const PlanRecord queued = service.submit(small_request());
+  const PlanRecord queued = accept(service, small_request());
   CHECK(service.metrics().queue_depth == 1);
   CHECK(service.metrics().running == 1);
-  try {
-    service.submit(small_request());
-    FAIL("a full queue accepted a plan");
-  } catch (const vigil::server::QueueFull& e) {
-    CHECK(e.retry_after >= 1s);
-    CHECK(e.retry_after <= 3600s);
-  }
-  CHECK(service.list(std::nullopt, 100, "").items.size() == 2);  // the refused plan left nothing
+  const auto refused = service.submit(small_request(), std::nullopt, std::nullopt);
+  REQUIRE(std::holds_alternative<vigil::server::QueueFull>(refused));
+  CHECK(std::get<vigil::server::QueueFull>(refused).retry_after >= 1s);
+  CHECK(std::get<vigil::server::QueueFull>(refused).retry_after <= 3600s);
+  // the refused plan left nothing
+  CHECK(service.list(std::nullopt, 100, std::nullopt, std::nullopt).items.size() == 2);
 
   // Queued: cancelled at once, never started.
-  PlanRecord r;
-  CHECK(service.cancel(queued.id, &r) == CancelResult::kCancelled);
+  PlanRecord r = cancel_as<Cancelled>(service, queued.id);
   CHECK(r.status == PlanStatus::kCancelled);
   CHECK_FALSE(r.started_at);
   CHECK(r.finished_at);
@@ -231,7 +247,7 @@ TEST_CASE("plan service: a full queue refuses plans, cancel of queued, running a
 
   // Running: the optimizer stops between iterations, well within 200 ms.
   const auto t0 = Clock::now();
-  CHECK(service.cancel(running.id, &r) == CancelResult::kCancelled);
+  r = cancel_as<Cancelled>(service, running.id);
   const double latency_ms = ms_since(t0);
   INFO("cancel latency " << latency_ms << " ms");
   CHECK(r.status == PlanStatus::kCancelled);
@@ -243,14 +259,13 @@ TEST_CASE("plan service: a full queue refuses plans, cancel of queued, running a
   CHECK(service.metrics().cancelled == 2);
 
   // Finished and unknown plans.
-  CHECK(service.cancel(running.id, &r) == CancelResult::kAlreadyFinished);
-  CHECK(r.status == PlanStatus::kCancelled);
-  CHECK(service.cancel("ffffffffffffffffffffffffffffffff", &r) == CancelResult::kNotFound);
+  CHECK(cancel_as<AlreadyFinished>(service, running.id).status == PlanStatus::kCancelled);
+  CHECK(std::holds_alternative<PlanNotFound>(service.cancel("ffffffffffffffffffffffffffffffff")));
 
   // The pool is free again: the next plan runs to the end, and a succeeded plan cannot be cancelled.
-  const PlanRecord next = service.submit(small_request());
+  const PlanRecord next = accept(service, small_request());
   CHECK(wait_finished(service, next.id).status == PlanStatus::kSucceeded);
-  CHECK(service.cancel(next.id, nullptr) == CancelResult::kAlreadyFinished);
+  CHECK(cancel_as<AlreadyFinished>(service, next.id).status == PlanStatus::kSucceeded);
   CHECK(service.result(next.id));
 }
 
@@ -262,7 +277,7 @@ TEST_CASE("plan service: watches fire on progress and completion, throttled, and
 
   SECTION("progress and completion") {
     const auto t0 = Clock::now();
-    const PlanRecord submitted = service.submit(long_request());
+    const PlanRecord submitted = accept(service, long_request());
     std::vector<PlanRecord> seen{submitted};
     while (!vigil::server::is_finished(seen.back().status)) {
       auto next = next_version(service, submitted.id, seen.back().version);
@@ -299,9 +314,9 @@ TEST_CASE("plan service: watches fire on progress and completion, throttled, and
 
   SECTION("a destroyed handle never fires") {
     // A plan kept queued behind a running one, so that its version stays put while watched.
-    const PlanRecord blocker = service.submit(long_request());
+    const PlanRecord blocker = accept(service, long_request());
     wait_until(service, blocker.id, iterating);
-    const PlanRecord submitted = service.submit(small_request());
+    const PlanRecord submitted = accept(service, small_request());
     std::atomic<int> calls{0};
     {
       auto handle = service.watch(submitted.id, submitted.version, [&](std::optional<PlanRecord>) { ++calls; });
@@ -320,7 +335,7 @@ TEST_CASE("plan service: watches fire on progress and completion, throttled, and
       handle.reset();
       alive->store(false);
     }
-    CHECK(service.cancel(blocker.id, nullptr) == CancelResult::kCancelled);
+    cancel_as<Cancelled>(service, blocker.id);
     CHECK(wait_finished(service, submitted.id).status == PlanStatus::kSucceeded);
     std::this_thread::sleep_for(20ms);
     CHECK(calls == 0);
@@ -332,52 +347,49 @@ TEST_CASE("plan service: watches fire on progress and completion, throttled, and
 
 TEST_CASE("plan service: listing is newest first, filtered and paginated by cursor", "[server][plans]") {
   PlanService service(options(1, 64));
-  const PlanRecord blocker = service.submit(long_request());
+  const PlanRecord blocker = accept(service, long_request());
   wait_until(service, blocker.id, iterating);
   std::vector<std::string> ids{blocker.id};  // oldest first
   for (int i = 0; i < 5; ++i) {
-    ids.push_back(service.submit(small_request(std::string("n").append(std::to_string(i)))).id);
+    ids.push_back(accept(service, small_request(std::string("n").append(std::to_string(i)))).id);
     std::this_thread::sleep_for(1ms);
   }
-  CHECK(service.cancel(ids[2], nullptr) == CancelResult::kCancelled);
-  CHECK(service.cancel(ids[4], nullptr) == CancelResult::kCancelled);
+  cancel_as<Cancelled>(service, ids[2]);
+  cancel_as<Cancelled>(service, ids[4]);
 
   // Pages of two, newest first, until next_cursor is absent.
   std::vector<std::string> listed;
-  std::string cursor;
+  std::optional<vigil::server::PlanKey> after;
   int pages = 0;
   for (;;) {
-    const auto page = service.list(std::nullopt, 2, cursor);
+    const auto page = service.list(std::nullopt, 2, after, std::nullopt);
     ++pages;
     CHECK(page.items.size() <= 2);
     for (const PlanRecord& r : page.items) listed.push_back(r.id);
     if (!page.next_cursor) break;
-    cursor = *page.next_cursor;
+    after = vigil::server::decode_cursor(*page.next_cursor);
+    REQUIRE(after);
     REQUIRE(pages < 10);
   }
   CHECK(pages == 3);
   std::vector<std::string> newest_first(ids.rbegin(), ids.rend());
   CHECK(listed == newest_first);
 
-  const auto cancelled = service.list(PlanStatus::kCancelled, 100, "");
+  const auto cancelled = service.list(PlanStatus::kCancelled, 100, std::nullopt, std::nullopt);
   REQUIRE(cancelled.items.size() == 2);
   CHECK(cancelled.items[0].id == ids[4]);
   CHECK(cancelled.items[1].id == ids[2]);
   CHECK_FALSE(cancelled.next_cursor);
-  const auto queued = service.list(PlanStatus::kQueued, 1, "");
+  const auto queued = service.list(PlanStatus::kQueued, 1, std::nullopt, std::nullopt);
   REQUIRE(queued.items.size() == 1);
   CHECK(queued.items[0].id == ids[5]);
   REQUIRE(queued.next_cursor);
-  const auto queued2 = service.list(PlanStatus::kQueued, 10, *queued.next_cursor);
+  const auto queued2 = service.list(PlanStatus::kQueued, 10, vigil::server::decode_cursor(*queued.next_cursor), std::nullopt);
   REQUIRE(queued2.items.size() == 2);
   CHECK(queued2.items[0].id == ids[3]);
   CHECK(queued2.items[1].id == ids[1]);
-  CHECK(service.list(PlanStatus::kRunning, 10, "").items.size() == 1);
-  CHECK(service.list(PlanStatus::kSucceeded, 10, "").items.empty());
-
-  CHECK_THROWS_AS(service.list(std::nullopt, 2, "not-a-cursor"), std::invalid_argument);
-  CHECK_THROWS_AS(service.list(std::nullopt, 2, std::string(48, 'g')), std::invalid_argument);
-  CHECK_THROWS_AS(service.list(std::nullopt, 2, cursor + "0"), std::invalid_argument);
+  CHECK(service.list(PlanStatus::kRunning, 10, std::nullopt, std::nullopt).items.size() == 1);
+  CHECK(service.list(PlanStatus::kSucceeded, 10, std::nullopt, std::nullopt).items.empty());
   service.stop(2s);
 }
 
@@ -386,7 +398,7 @@ TEST_CASE("plan service: the workers of one roster are planned in parallel", "[s
   o.progress_interval = 5ms;
   PlanService service(o);
   const json request = plan_request({worker("a", 10), worker("b", 10, 24.4)}, 11);
-  const PlanRecord submitted = service.submit(request);
+  const PlanRecord submitted = accept(service, request);
   bool both_iterating = false;
   for (PlanRecord r = submitted; !vigil::server::is_finished(r.status);) {
     auto next = next_version(service, submitted.id, r.version);
@@ -412,8 +424,8 @@ TEST_CASE("plan service: the workers of one roster are planned in parallel", "[s
 TEST_CASE("plan service: stop() cancels everything promptly and refuses new plans", "[server][plans]") {
   std::unique_ptr<PlanService::Watch> outliving;  // destroyed after the service
   PlanService service(options(1));
-  const PlanRecord running = service.submit(long_request());
-  const PlanRecord queued = service.submit(small_request());
+  const PlanRecord running = accept(service, long_request());
+  const PlanRecord queued = accept(service, small_request());
   wait_until(service, running.id, iterating);
   outliving = service.watch(queued.id, 1000, [](std::optional<PlanRecord>) {});
 
@@ -428,12 +440,8 @@ TEST_CASE("plan service: stop() cancels everything promptly and refuses new plan
   CHECK(service.metrics().running == 0);
   CHECK(service.metrics().queue_depth == 0);
   CHECK(service.metrics().cancelled == 2);
-  CHECK_THROWS_AS(service.submit(small_request()), vigil::server::ServiceUnavailable);
-  try {
-    service.submit(small_request());
-  } catch (const vigil::api::ProblemError& e) {
-    CHECK(e.status() == 503);
-  }
+  CHECK(std::holds_alternative<vigil::server::ServiceUnavailable>(
+      service.submit(small_request(), std::nullopt, std::nullopt)));
   service.stop();  // idempotent
   // Watches still answer after stop().
   auto final_record = next_version(service, running.id, 0, 2s);
@@ -444,7 +452,7 @@ TEST_CASE("plan service: stop() cancels everything promptly and refuses new plan
 
 namespace {
 
-// A store that claims to survive restarts: what issue 5's SQLite store will be.
+// A store that claims to survive restarts: the service's restart behavior without a database file.
 struct DurableMemoryStore : InMemoryPlanStore {
   bool durable() const override { return true; }
 };
@@ -460,8 +468,8 @@ TEST_CASE("plan service: on a durable store, interrupted plans stay queued and a
   std::string interrupted, waiting;
   {
     PlanService first(o);
-    interrupted = first.submit(small_request("first")).id;
-    waiting = first.submit(small_request("second")).id;
+    interrupted = accept(first, small_request("first")).id;
+    waiting = accept(first, small_request("second")).id;
     wait_until(first, interrupted, iterating);
     first.stop(5s);
     CHECK(first.get(interrupted)->status == PlanStatus::kQueued);
@@ -475,46 +483,6 @@ TEST_CASE("plan service: on a durable store, interrupted plans stay queued and a
   CHECK(wait_finished(second, waiting).status == PlanStatus::kSucceeded);
   CHECK(second.result(interrupted)->at("workers")[0]["id"] == "first");
   CHECK(store->unfinished().empty());
-}
-
-TEST_CASE("plan store: retention evicts the earliest finished plans, cursors round-trip", "[server][plans]") {
-  using vigil::server::decode_cursor;
-  using vigil::server::encode_cursor;
-  InMemoryPlanStore store(2);
-  std::vector<PlanRecord> records;
-  for (int i = 0; i < 4; ++i) {
-    PlanRecord r;
-    r.id = std::string(31, '0') + std::to_string(i);
-    r.created_at = 1000.0 + i;
-    r.version = 1;
-    store.insert(r, json::object());
-    records.push_back(r);
-  }
-  CHECK(store.size() == 4);
-  for (int i : {2, 0, 1}) {
-    PlanRecord r = records[i];
-    r.status = PlanStatus::kSucceeded;
-    r.version = 2;
-    store.finish(r, json{{"plan", i}});
-  }
-  // Finished in the order 2, 0, 1 with room for two: plan 2 went; plan 3, unfinished, stays.
-  CHECK(store.size() == 3);
-  CHECK_FALSE(store.get(records[2].id));
-  CHECK(store.result(records[0].id) == json{{"plan", 0}});
-  CHECK(store.get(records[3].id)->status == PlanStatus::kQueued);
-  CHECK(store.list(std::nullopt, 10, std::nullopt).items.size() == 3);
-
-  const vigil::server::PlanKey key = vigil::server::plan_key(records[1]);
-  CHECK(key.created_us == 1001000000);
-  const std::string cursor = encode_cursor(key);
-  CHECK(cursor.size() == 48);
-  CHECK(decode_cursor(cursor) == key);
-  CHECK_THROWS_AS(decode_cursor(""), std::invalid_argument);
-  CHECK_THROWS_AS(decode_cursor(cursor.substr(1)), std::invalid_argument);
-  std::string upper = cursor;
-  upper[47] = 'A';
-  CHECK_THROWS_AS(decode_cursor(upper), std::invalid_argument);
-  CHECK_THROWS_AS(decode_cursor("f" + cursor.substr(1)), std::invalid_argument);  // > INT64_MAX
 }
 
 TEST_CASE("optimize in steps: prepare, plan each worker, assemble, an abandoned run throws", "[server][plans][optimize]") {

@@ -1,5 +1,5 @@
-// The SQLite plan store on its own: round trips, ordering and cursors, reopening, retention, and the
-// start-up failures (unwritable dir, corrupt file).
+// What only the SQLite plan store does: retention by age, and the start-up failures (unwritable
+// dir, corrupt file). The PlanStore contract is checked by plan_store_contract_test.cpp.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -47,60 +47,13 @@ double now() { return std::chrono::duration<double>(std::chrono::system_clock::n
 
 }  // namespace
 
-TEST_CASE("sqlite plan store: records, requests and results survive reopening", "[server][store]") {
-  TempDir dir;
-  const double t = now();
-  {
-    SqlitePlanStore store(dir.path / "data", std::chrono::hours(1));
-    for (int i = 0; i < 3; ++i) store.insert(record(i, t + i), json{{"n", i}});
-    PlanRecord r = record(1, t + 1);
-    r.status = PlanStatus::kRunning;
-    r.started_at = t + 1.5;
-    r.workers[0] = {"w", 7, -3.25, false};
-    r.version = 2;
-    store.update(r);
-    PlanRecord f = record(0, t);
-    f.status = PlanStatus::kSucceeded;
-    f.started_at = t + 0.5;
-    f.finished_at = t + 0.75;
-    f.workers_done = 1;
-    f.version = 3;
-    store.finish(f, json{{"plan", 0}});
-  }
-  SqlitePlanStore store(dir.path / "data", std::chrono::hours(1));
-  const auto r1 = store.get(std::string(31, '0') + "1");
-  REQUIRE(r1);
-  CHECK(r1->status == PlanStatus::kRunning);
-  CHECK(r1->workers[0].iteration == 7);
-  CHECK(*r1->workers[0].objective == -3.25);
-  CHECK(*r1->started_at == t + 1.5);
-  CHECK(store.result(std::string(31, '0') + "0") == json{{"plan", 0}});
-  CHECK_FALSE(store.result(std::string(31, '0') + "1"));
-  CHECK_FALSE(store.get("nope"));
-
-  const auto unfinished = store.unfinished();
-  REQUIRE(unfinished.size() == 2);
-  CHECK(unfinished[0].record.id == std::string(31, '0') + "1");  // oldest first
-  CHECK(unfinished[1].request == json{{"n", 2}});
-
-  auto page = store.list(std::nullopt, 2, std::nullopt);
-  REQUIRE(page.items.size() == 2);
-  CHECK(page.items[0].id == std::string(31, '0') + "2");  // newest first
-  REQUIRE(page.next_cursor);
-  page = store.list(std::nullopt, 2, vigil::server::decode_cursor(*page.next_cursor));
-  REQUIRE(page.items.size() == 1);
-  CHECK(page.items[0].id == std::string(31, '0') + "0");
-  CHECK_FALSE(page.next_cursor);
-  CHECK(store.list(PlanStatus::kSucceeded, 10, std::nullopt).items.size() == 1);
-}
-
 TEST_CASE("sqlite plan store: retention deletes finished plans only", "[server][store]") {
   TempDir dir;
   SqlitePlanStore store(dir.path, std::chrono::seconds(60));
   const double t = now();
-  store.insert(record(0, t - 1000), json::object());
-  store.insert(record(1, t - 1000), json::object());
-  store.insert(record(2, t - 1000), json::object());
+  store.insert(record(0, t - 1000), json::object(), std::nullopt);
+  store.insert(record(1, t - 1000), json::object(), std::nullopt);
+  store.insert(record(2, t - 1000), json::object(), std::nullopt);
   PlanRecord old = record(0, t - 1000);
   old.status = PlanStatus::kSucceeded;
   old.finished_at = t - 120;

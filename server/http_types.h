@@ -1,0 +1,57 @@
+// The HTTP layer's plain data, without Beast: a request as the connection read it, a response to
+// send, and what a route asks the connection to do.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+namespace vigil::server {
+
+struct HttpRequest {
+  std::string method;        // "GET", "POST", ... as sent
+  std::string target;        // origin-form: "/v1/plans?status=queued"
+  std::string content_type;  // the Content-Type header, "" when absent
+  std::string accept;        // the Accept header, "" when absent
+  std::optional<std::string> idempotency_key;  // the Idempotency-Key header, when sent
+  std::string authorization;                   // the Authorization header, "" when absent
+  std::string body;
+};
+
+struct HttpResponse {
+  int status = 200;
+  std::string content_type;                                  // "" when there is no body
+  std::vector<std::pair<std::string, std::string>> headers;  // besides Content-Type/Length
+  std::string body;
+  bool close = false;  // close the connection after this response
+};
+
+// Run `work` off the I/O threads (on the request pool) and send what it returns.
+struct DeferredWork {
+  std::function<HttpResponse()> work;
+};
+// GET /v1/plans/{id}?wait=S on an unfinished plan: answer with the status document as soon as the
+// plan's version exceeds `version`, or after `wait`.
+struct LongPoll {
+  std::string id;
+  std::uint64_t version = 0;
+  std::chrono::milliseconds wait{0};
+};
+// GET /v1/plans/{id}/events on a known plan.
+struct EventStream {
+  std::string id;
+};
+
+using RouteAction = std::variant<HttpResponse, DeferredWork, LongPoll, EventStream>;
+
+struct Routed {
+  std::string route;  // the route template for logs and metrics: "/v1/plans/{id}", or "unmatched"
+  RouteAction action;
+};
+
+}  // namespace vigil::server

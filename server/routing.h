@@ -1,0 +1,90 @@
+// The route table and what its handlers share; internal to server/ (the Router in
+// server/http_routes.h is the way in). A route is one method on one path template; the checks
+// that need only the request line and headers are derived from the table: 404 (no template
+// matches the path), 405 with Allow (the path's routes lack the method; HEAD is not served),
+// 415 with Accept-Post (a route that takes a body, sent as another media type) and 406 (a route
+// that produces several media types, none of which the Accept header allows; routes producing one
+// type answer with it whatever Accept says).
+#pragma once
+
+#include <atomic>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "server/http_routes.h"
+#include "server/http_target.h"
+
+namespace vigil::server {
+
+// What every handler may use.
+struct RouteContext {
+  PlanService& plans;
+  HttpMetrics& metrics;
+  RouterOptions options;
+  std::atomic<bool> draining{false};  // the server is shutting down: /readyz says so
+};
+
+// A request that passed the table's checks (and authentication).
+struct RouteRequest {
+  HttpRequest http;
+  Target target;
+  std::map<std::string, std::string, std::less<>> path;  // the template's {name} segments, as sent
+  std::string_view response_type;                        // of the route's `produces`, as negotiated
+  Owner viewer;                                          // the API key's owner; nullopt without keys
+};
+
+using Handler = RouteAction (*)(const RouteContext&, RouteRequest&);
+
+struct Route {
+  std::string_view method;
+  std::string_view path;  // literal segments and {name} segments (one non-empty segment each)
+  std::vector<std::string_view> accepts;   // request body media types; empty: no body is read
+  std::vector<std::string_view> produces;  // response media types, the default first
+  std::string_view summary;
+  Handler handler;
+  bool in_openapi = true;
+};
+
+// The table: plans, simulations, operations, then the web page's files.
+const std::vector<Route>& routes();
+
+// Whether requests to `route` need an API key when the server has keys: the /v1 API does; the
+// operational endpoints and the web page (which asks for a key itself) do not.
+bool needs_api_key(const Route& route);
+
+struct Resolution {
+  std::string_view path_template = "unmatched";  // of the routes matching the path, for metrics
+  const Route* route = nullptr;                  // set when nothing refused the request
+  std::map<std::string, std::string, std::less<>> path;
+  std::string_view response_type;
+  std::optional<HttpResponse> refusal;  // 404, 405, 415 or 406
+};
+Resolution resolve(std::string_view path, std::string_view method, std::string_view content_type,
+                   std::string_view accept);
+
+// The handlers, in files by resource.
+// server/plan_routes.cpp
+RouteAction submit_plan(const RouteContext&, RouteRequest&);
+RouteAction list_plans(const RouteContext&, RouteRequest&);
+RouteAction get_plan(const RouteContext&, RouteRequest&);
+RouteAction cancel_plan(const RouteContext&, RouteRequest&);
+RouteAction get_plan_result(const RouteContext&, RouteRequest&);
+RouteAction get_worker_plot(const RouteContext&, RouteRequest&);
+RouteAction get_worker_calendar(const RouteContext&, RouteRequest&);
+RouteAction stream_plan_events(const RouteContext&, RouteRequest&);
+// The answer to GET /v1/plans/{id} for a record (404 for nullopt).
+HttpResponse plan_status_response(const std::optional<PlanRecord>& record, std::chrono::seconds retry_after);
+// server/simulation_routes.cpp
+RouteAction run_simulation(const RouteContext&, RouteRequest&);
+// server/operations_routes.cpp
+RouteAction get_health(const RouteContext&, RouteRequest&);
+RouteAction get_readiness(const RouteContext&, RouteRequest&);
+RouteAction get_metrics(const RouteContext&, RouteRequest&);
+RouteAction get_openapi(const RouteContext&, RouteRequest&);
+// server/web_routes.cpp
+RouteAction get_web_asset(const RouteContext&, RouteRequest&);
+
+}  // namespace vigil::server

@@ -1,0 +1,27 @@
+// POST /v1/simulations: one worker simulated at once, answered as JSON or, when the Accept header
+// prefers it, as the SVG figure of the result.
+#include "api/plot_svg.h"
+#include "api/simulate.h"
+#include "server/http_problems.h"
+#include "server/routing.h"
+
+namespace vigil::server {
+
+RouteAction run_simulation(const RouteContext&, RouteRequest& request) {
+  const bool svg = request.response_type == "image/svg+xml";
+  return DeferredWork{[body = std::move(request.http.body), svg] {
+    HttpResponse r = guarded([&] {
+      const nlohmann::json simulation = api::parse_json_text(body);
+      const nlohmann::json result = api::run_simulation(simulation);
+      if (!svg) return json_response(200, result);
+      HttpResponse figure;
+      figure.content_type = "image/svg+xml";
+      figure.body = api::render_simulation_svg(result, simulation);
+      return figure;
+    });
+    r.headers.emplace_back("Vary", "Accept");
+    return r;
+  }};
+}
+
+}  // namespace vigil::server
