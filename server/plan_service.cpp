@@ -165,6 +165,13 @@ WorkerProgress fresh_progress(const std::string& id) {
   return w;
 }
 
+// A plan's workers before any has started.
+std::vector<WorkerProgress> fresh_workers(const api::PreparedPlan& prepared) {
+  std::vector<WorkerProgress> workers;
+  for (int i = 0; i < prepared.worker_count(); ++i) workers.push_back(fresh_progress(prepared.worker_id(i)));
+  return workers;
+}
+
 struct ProgressSlot {
   std::atomic<int> iteration{0};
   std::atomic<double> objective{std::numeric_limits<double>::quiet_NaN()};
@@ -336,6 +343,13 @@ struct PlanService::Impl {
 
   std::shared_ptr<State> state;
 
+  // One worker's optimization, on a plan thread without the lock: its plan or its failure.
+  struct WorkerRun {
+    std::optional<json> plan;
+    std::optional<json> error;  // the plan's problem document
+    double cpu_seconds = 0.0, wall_seconds = 0.0;
+  };
+  static WorkerRun run_worker(State& state, Job& job, int w, const std::string& worker_id);
   static void worker_loop(std::shared_ptr<State> s);
   static void notifier_loop(std::shared_ptr<State> s);
 };
@@ -350,6 +364,43 @@ void PlanService::Impl::notifier_loop(std::shared_ptr<State> s) {
     lock.unlock();
     watch->fire(std::move(record));
   }
+}
+
+PlanService::Impl::WorkerRun PlanService::Impl::run_worker(State& state, Job& job, int w,
+                                                          const std::string& worker_id) {
+  const std::int64_t interval_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(state.options.progress_interval).count();
+  api::WorkerHooks hooks;
+  hooks.cancel = &job.cancel;
+  hooks.abandon_on_cancel = true;
+  hooks.progress = [s = &state, j = &job, w, interval_ns](const PlanProgress& p) {
+    j->slots[w].iteration.store(p.iteration, std::memory_order_relaxed);
+    j->slots[w].objective.store(p.objective, std::memory_order_relaxed);
+    const std::int64_t now = steady_ns();
+    std::int64_t last = j->last_publish_ns.load(std::memory_order_relaxed);
+    if (now - last < interval_ns) return;
+    if (!j->last_publish_ns.compare_exchange_strong(last, now)) return;  // another worker publishes
+    std::lock_guard<std::mutex> guard(s->mu);
+    if (!j->finalized && !j->cancel.load() && j->record.status == PlanStatus::kRunning) s->publish(*j);
+  };
+
+  WorkerRun run;
+  const double cpu_start = thread_cpu_seconds();
+  const Clock::time_point wall_start = Clock::now();
+  try {
+    run.plan = api::plan_worker(*job.prepared, w, &hooks);
+  } catch (const api::PlanCancelled&) {
+    // abandoned: the plan is cancelled, failed or interrupted
+  } catch (const api::ProblemError& e) {
+    run.error = worker_problem(e, w, worker_id);
+  } catch (const std::exception& e) {
+    run.error = internal_problem(e.what(), w, worker_id);
+  } catch (...) {
+    run.error = internal_problem("unknown exception", w, worker_id);
+  }
+  run.cpu_seconds = thread_cpu_seconds() - cpu_start;
+  run.wall_seconds = std::chrono::duration<double>(Clock::now() - wall_start).count();
+  return run;
 }
 
 void PlanService::Impl::worker_loop(std::shared_ptr<State> s) {
@@ -372,54 +423,21 @@ void PlanService::Impl::worker_loop(std::shared_ptr<State> s) {
     const std::string worker_id = job->record.workers[w].id;
     lock.unlock();
 
-    State* state = s.get();
-    Job* j = job.get();
-    const std::int64_t interval_ns =
-        std::chrono::duration_cast<std::chrono::nanoseconds>(s->options.progress_interval).count();
-    api::WorkerHooks hooks;
-    hooks.cancel = &j->cancel;
-    hooks.abandon_on_cancel = true;
-    hooks.progress = [state, j, w, interval_ns](const PlanProgress& p) {
-      j->slots[w].iteration.store(p.iteration, std::memory_order_relaxed);
-      j->slots[w].objective.store(p.objective, std::memory_order_relaxed);
-      const std::int64_t now = steady_ns();
-      std::int64_t last = j->last_publish_ns.load(std::memory_order_relaxed);
-      if (now - last < interval_ns) return;
-      if (!j->last_publish_ns.compare_exchange_strong(last, now)) return;  // another worker publishes
-      std::lock_guard<std::mutex> guard(state->mu);
-      if (!j->finalized && !j->cancel.load() && j->record.status == PlanStatus::kRunning) state->publish(*j);
-    };
-
-    const double cpu_start = thread_cpu_seconds();
-    const Clock::time_point wall_start = Clock::now();
-    std::optional<json> out;
-    std::optional<json> error;
-    try {
-      out = api::plan_worker(*job->prepared, w, &hooks);
-    } catch (const api::PlanCancelled&) {
-      // abandoned: the plan is cancelled, failed or interrupted
-    } catch (const api::ProblemError& e) {
-      error = worker_problem(e, w, worker_id);
-    } catch (const std::exception& e) {
-      error = internal_problem(e.what(), w, worker_id);
-    } catch (...) {
-      error = internal_problem("unknown exception", w, worker_id);
-    }
-    const double cpu = thread_cpu_seconds() - cpu_start;
-    const double wall = std::chrono::duration<double>(Clock::now() - wall_start).count();
+    WorkerRun run = run_worker(*s, *job, w, worker_id);
 
     lock.lock();
     --s->busy_threads;
     --job->running_tasks;
-    s->optimizer_seconds += cpu;
-    if (out) s->task_seconds = s->task_seconds > 0.0 ? 0.8 * s->task_seconds + 0.2 * wall : wall;
+    s->optimizer_seconds += run.cpu_seconds;
+    if (run.plan)
+      s->task_seconds = s->task_seconds > 0.0 ? 0.8 * s->task_seconds + 0.2 * run.wall_seconds : run.wall_seconds;
     const bool stopping = job->cancel.load();
-    if (out && !stopping) {
-      job->results[w] = std::move(out);
+    if (run.plan && !stopping) {
+      job->results[w] = std::move(run.plan);
       job->record.workers[w].done = true;
       ++job->record.workers_done;
-    } else if (error && !stopping) {
-      job->error = std::move(error);
+    } else if (run.error && !stopping) {
+      job->error = std::move(run.error);
       job->cancel = true;  // the plan has failed: its other workers need not finish
       s->remove_from_dispatch(job);
     }
@@ -453,8 +471,7 @@ PlanService::PlanService(const PlanServiceOptions& options) : impl_(std::make_un
         r.error.reset();
         r.workers_done = 0;
         r.workers_total = prepared->worker_count();
-        r.workers.clear();
-        for (int i = 0; i < prepared->worker_count(); ++i) r.workers.push_back(fresh_progress(prepared->worker_id(i)));
+        r.workers = fresh_workers(*prepared);
         ++r.version;
         s->store->update(r);
         s->enqueue(std::move(r), std::move(prepared));
@@ -507,7 +524,7 @@ SubmitOutcome PlanService::submit(const json& request, const std::optional<std::
   } while (s->live.count(r.id) || s->store->get(r.id));
   r.status = PlanStatus::kQueued;
   r.workers_total = prepared->worker_count();
-  for (int i = 0; i < prepared->worker_count(); ++i) r.workers.push_back(fresh_progress(prepared->worker_id(i)));
+  r.workers = fresh_workers(*prepared);
   r.created_at = unix_now();
   r.version = 1;
   r.owner = owner;

@@ -1,7 +1,8 @@
 // The asynchronous plan jobs behind POST /v1/plans: validation, a bounded queue, a thread pool of
 // CPU workers (never the HTTP I/O threads), progress, cancellation, and change notifications for
-// long-polling and Server-Sent Events. No HTTP and no Beast here: the HTTP layer (server/http_*.cpp)
-// calls this interface and turns its answers into responses.
+// long-polling and Server-Sent Events. No HTTP here: submit() and cancel() answer with typed
+// outcomes (SubmitOutcome, CancelOutcome), and the HTTP layer (server/plan_routes.cpp) alone turns
+// them into status codes and problem documents.
 //
 // Thread-safety: every member function may be called from any thread at any time.
 #pragma once

@@ -493,3 +493,39 @@ TEST_CASE("a CSV roster is submitted like its JSON request, Idempotency-Key incl
         json::array({{{"start", "2026-03-02T23:00:00+01:00"}, {"end", "2026-03-03T07:00:00+01:00"}}}));
   CHECK(f.respond("GET", "/v1/plans/" + id + "/workers/w1/plot.svg").status == 200);
 }
+
+TEST_CASE("the plan service's refusals become problem documents", "[server][http]") {
+  Fixture f;
+  const std::string running = json::parse(f.respond("POST", "/v1/plans", long_plan()).body).at("id");
+  for (int i = 0; i < 300 && f.plans.get(running)->status == vigil::server::PlanStatus::kQueued; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  REQUIRE(f.plans.get(running)->status == vigil::server::PlanStatus::kRunning);
+  // Four queued plans behind the running one fill the queue (queue_limit 4).
+  for (int i = 0; i < 4; ++i) REQUIRE(f.respond("POST", "/v1/plans", kSmallPlan).status == 202);
+  const HttpResponse full = f.respond("POST", "/v1/plans", kSmallPlan);
+  CHECK(full.status == 503);
+  const json full_doc = problem_of(full);
+  CHECK(full_doc["type"] == "https://vigil.dev/problems/queue-full");
+  CHECK(full_doc["title"] == "Plan queue full");
+  CHECK(full_doc["detail"].get<std::string>().starts_with("the plan queue is full; retry after "));
+  CHECK(std::stoi(header(full, "Retry-After")) >= 1);
+
+  const HttpResponse cancelled = f.respond("DELETE", "/v1/plans/" + running);
+  CHECK(cancelled.status == 200);
+  const HttpResponse again = f.respond("DELETE", "/v1/plans/" + running);
+  CHECK(again.status == 409);
+  CHECK(problem_of(again)["detail"] == "plan " + running +
+                                           " has already finished (status cancelled); only queued or running plans "
+                                           "can be cancelled");
+
+  f.plans.stop(std::chrono::seconds(2));
+  const HttpResponse stopped = f.respond("POST", "/v1/plans", kSmallPlan);
+  CHECK(stopped.status == 503);
+  CHECK(json::parse(stopped.body) ==
+        json{{"type", "https://vigil.dev/problems/service-unavailable"},
+             {"title", "Service unavailable"},
+             {"status", 503},
+             {"detail", "the service is shutting down and accepts no new plans"},
+             {"errors", json::array({{{"pointer", ""}, {"detail", "the service is shutting down and accepts no new plans"}}})}});
+  CHECK(header(stopped, "Retry-After").empty());
+}
