@@ -116,6 +116,47 @@ void SqlitePlanStore::exec(const char* sql) const {
   }
 }
 
+void SqlitePlanStore::prepare_schema() {
+  sqlite3_busy_timeout(db_, 5000);
+  if (sqlite3_db_readonly(db_, "main") == 1) fail("the database is read-only");
+  {
+    Stmt wal(db_, "PRAGMA journal_mode=WAL");
+    if (!wal.step() || wal.text(0) != "wal") fail("cannot switch the database to WAL mode");
+  }
+  exec("PRAGMA synchronous=NORMAL");
+  int version = 0;
+  {
+    Stmt v(db_, "PRAGMA user_version");
+    if (v.step()) version = static_cast<int>(v.int64(0));
+  }
+  if (version > kSchemaVersion)
+    fail("schema version " + std::to_string(version) + " was written by a newer vigil (this one knows " +
+         std::to_string(kSchemaVersion) + ")");
+  {
+    Stmt check(db_, "PRAGMA quick_check");
+    if (!check.step() || check.text(0) != "ok") fail("the database is corrupt (quick_check failed)");
+  }
+  if (version < 1) {
+    exec("BEGIN IMMEDIATE");
+    exec("CREATE TABLE IF NOT EXISTS plans ("
+         "  id TEXT PRIMARY KEY,"
+         "  created_us INTEGER NOT NULL,"
+         "  status TEXT NOT NULL,"
+         "  finished_at REAL,"
+         "  record TEXT NOT NULL,"
+         "  request TEXT NOT NULL,"
+         "  result TEXT,"
+         "  idempotency_key TEXT,"
+         "  owner TEXT)");
+    exec("CREATE INDEX IF NOT EXISTS plans_order ON plans(created_us DESC, id DESC)");
+    exec("CREATE INDEX IF NOT EXISTS plans_finished ON plans(finished_at) WHERE finished_at IS NOT NULL");
+    exec("CREATE UNIQUE INDEX IF NOT EXISTS plans_idempotency ON plans(owner, idempotency_key) "
+         "WHERE idempotency_key IS NOT NULL");
+    exec("PRAGMA user_version=1");
+    exec("COMMIT");
+  }
+}
+
 SqlitePlanStore::SqlitePlanStore(const std::filesystem::path& data_dir, std::chrono::seconds retention)
     : path_(data_dir / "plans.sqlite3"), retention_(retention) {
   std::error_code ec;
@@ -132,44 +173,7 @@ SqlitePlanStore::SqlitePlanStore(const std::filesystem::path& data_dir, std::chr
     throw PlanStoreError("cannot open the plan store " + path_.string() + ": " + msg);
   }
   try {
-    sqlite3_busy_timeout(db_, 5000);
-    if (sqlite3_db_readonly(db_, "main") == 1) fail("the database is read-only");
-    {
-      Stmt wal(db_, "PRAGMA journal_mode=WAL");
-      if (!wal.step() || wal.text(0) != "wal") fail("cannot switch the database to WAL mode");
-    }
-    exec("PRAGMA synchronous=NORMAL");
-    int version = 0;
-    {
-      Stmt v(db_, "PRAGMA user_version");
-      if (v.step()) version = static_cast<int>(v.int64(0));
-    }
-    if (version > kSchemaVersion)
-      fail("schema version " + std::to_string(version) + " was written by a newer vigil (this one knows " +
-           std::to_string(kSchemaVersion) + ")");
-    {
-      Stmt check(db_, "PRAGMA quick_check");
-      if (!check.step() || check.text(0) != "ok") fail("the database is corrupt (quick_check failed)");
-    }
-    if (version < 1) {
-      exec("BEGIN IMMEDIATE");
-      exec("CREATE TABLE IF NOT EXISTS plans ("
-           "  id TEXT PRIMARY KEY,"
-           "  created_us INTEGER NOT NULL,"
-           "  status TEXT NOT NULL,"
-           "  finished_at REAL,"
-           "  record TEXT NOT NULL,"
-           "  request TEXT NOT NULL,"
-           "  result TEXT,"
-           "  idempotency_key TEXT,"
-           "  owner TEXT)");
-      exec("CREATE INDEX IF NOT EXISTS plans_order ON plans(created_us DESC, id DESC)");
-      exec("CREATE INDEX IF NOT EXISTS plans_finished ON plans(finished_at) WHERE finished_at IS NOT NULL");
-      exec("CREATE UNIQUE INDEX IF NOT EXISTS plans_idempotency ON plans(owner, idempotency_key) "
-           "WHERE idempotency_key IS NOT NULL");
-      exec("PRAGMA user_version=1");
-      exec("COMMIT");
-    }
+    prepare_schema();
   } catch (const PlanStoreError& e) {
     sqlite3_close(db_);
     db_ = nullptr;

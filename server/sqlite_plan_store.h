@@ -57,6 +57,9 @@ class SqlitePlanStore : public PlanStore {
   const std::filesystem::path& path() const { return path_; }
 
  private:
+  // Settings (WAL, synchronous=NORMAL), the version and integrity checks, and the tables of a new
+  // database; throws PlanStoreError.
+  void prepare_schema();
   void exec(const char* sql) const;
   [[noreturn]] void fail(const std::string& what) const;
 
