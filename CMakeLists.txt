@@ -77,10 +77,14 @@ foreach(web_file index.html app.js app.css favicon.svg)
   target_sources(vigil_server PRIVATE ${web_cpp})
 endforeach()
 target_compile_definitions(vigil_server PUBLIC VIGIL_VERSION="${PROJECT_VERSION}")
-# cli/: the `vigil` program and its subcommands (serve, simulate, optimize, reproduce).
+# cli/: the `vigil` program. Its subcommands (simulate, optimize, reproduce, serve) and the serve
+# configuration are the vigil_cli library, which the unit tests link too; main.cpp only dispatches.
 file(GLOB VIGIL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cli/*.cpp)
-add_executable(vigil ${VIGIL_CLI_SOURCES})
-target_link_libraries(vigil PRIVATE vigil_server vigil_paper CLI11::CLI11)
+list(REMOVE_ITEM VIGIL_CLI_SOURCES ${CMAKE_SOURCE_DIR}/cli/main.cpp)
+add_library(vigil_cli STATIC ${VIGIL_CLI_SOURCES})
+target_link_libraries(vigil_cli PUBLIC vigil_server vigil_paper CLI11::CLI11)
+add_executable(vigil ${CMAKE_SOURCE_DIR}/cli/main.cpp)
+target_link_libraries(vigil PRIVATE vigil_cli)
 
 if(VIGIL_BUILD_TESTS)
   enable_testing()

@@ -8,7 +8,7 @@ file(GLOB VIGIL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/
      ${CMAKE_CURRENT_SOURCE_DIR}/api/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/server/*_test.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/cli/*_test.cpp)
 add_executable(vigil_tests support/catch_main.cpp ${VIGIL_TEST_SOURCES})
-target_link_libraries(vigil_tests PRIVATE vigil_server vigil_paper Catch2::Catch2)
+target_link_libraries(vigil_tests PRIVATE vigil_server vigil_paper vigil_cli Catch2::Catch2)
 # Tests that run the real binary find it here.
 target_compile_definitions(vigil_tests PRIVATE VIGIL_BINARY="$<TARGET_FILE:vigil>"
                                                VIGIL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

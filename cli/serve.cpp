@@ -1,0 +1,128 @@
+// `vigil serve`: the HTTP server (server/http_server.h) and the plan service behind it, configured
+// by cli/serve_config.h. Logs go to standard error, one line per request; the first line after
+// start-up says "listening on http://HOST:PORT" with the port actually bound.
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <system_error>
+#include <thread>
+#include <vector>
+
+#include <malloc.h>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "cli/commands.h"
+#include "cli/serve_config.h"
+#include "server/http_server.h"
+#include "server/plan_service.h"
+#include "server/sqlite_plan_store.h"
+
+namespace vigil::cli {
+namespace {
+
+int hardware_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+// A plan allocates and frees a few MiB of trajectories per worker. With glibc's dynamic thresholds
+// the service's threads hand that memory back to the kernel after each plan and fault it in again
+// for the next (~800 page faults per plan against ~50 in a one-shot process): 15-25 % of the CPU
+// a plan costs in the server (bench/bench_service.cpp). Fixed thresholds keep it: blocks below
+// 32 MiB come from the heap (a request body is at most --body-limit, 1 MiB by default), and up to
+// 128 MiB of free heap stays mapped for the next plan.
+void keep_freed_memory_for_reuse() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 128 << 20);
+}
+
+void log_to_stderr(const std::string& level) {
+  spdlog::set_default_logger(spdlog::stderr_logger_mt("vigil"));
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e%z %l %v");
+  spdlog::set_level(spdlog::level::from_str(level));
+  spdlog::flush_on(spdlog::level::trace);
+}
+
+server::HttpServerOptions http_options(const ServeConfig& config) {
+  server::HttpServerOptions http;
+  http.host = config.host;
+  http.port = config.port;
+  http.io_threads = config.io_threads;
+  http.request_threads = config.request_threads > 0 ? config.request_threads : hardware_threads();
+  http.body_limit = config.body_limit;
+  http.request_timeout = std::chrono::milliseconds(static_cast<long long>(config.request_timeout_seconds * 1000.0));
+  http.sse_heartbeat = std::chrono::milliseconds(static_cast<long long>(config.heartbeat_seconds * 1000.0));
+  return http;
+}
+
+// Serves until SIGTERM or SIGINT; returns the exit status.
+int serve(const ServeConfig& config) {
+  keep_freed_memory_for_reuse();
+  log_to_stderr(config.log_level);
+
+  server::PlanServiceOptions plan_options;
+  plan_options.threads = config.workers > 0 ? config.workers : hardware_threads();
+  plan_options.queue_limit = config.queue_limit;
+  server::HttpServerOptions http = http_options(config);
+  std::string store_description = "memory";
+  try {
+    if (!config.api_keys_file.empty())
+      http.api_keys = std::make_shared<const ApiKeys>(load_api_keys(config.api_keys_file));
+    if (!config.memory) {
+      auto store = std::make_shared<server::SqlitePlanStore>(config.data_dir, parse_duration(config.retention));
+      store_description = store->path().string();
+      plan_options.store = std::move(store);
+    }
+  } catch (const std::exception& e) {
+    spdlog::critical("cannot start: {}", e.what());
+    return 1;
+  }
+
+  server::PlanService plans(plan_options);
+  std::unique_ptr<server::HttpServer> server;
+  try {
+    server = std::make_unique<server::HttpServer>(http, plans);
+  } catch (const std::system_error& e) {
+    spdlog::critical("{}", e.what());
+    return 1;
+  }
+  spdlog::info("vigil {} listening on {} (workers={} queue_limit={} io_threads={} request_threads={} "
+               "body_limit={} request_timeout_s={} store={} retention={} api_keys={})",
+               kVersion, server->url(), plan_options.threads, plan_options.queue_limit, http.io_threads,
+               http.request_threads, http.body_limit, config.request_timeout_seconds, store_description,
+               config.memory ? "-" : config.retention, http.api_keys ? http.api_keys->size() : 0);
+  server->run();
+  spdlog::info("HTTP server stopped; stopping the plan service (grace 10 s)");
+  const auto t0 = std::chrono::steady_clock::now();
+  plans.stop(std::chrono::seconds(10));
+  spdlog::info("plan service stopped in {:.0f} ms; exiting",
+               std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  server.reset();
+  return 0;
+}
+
+}  // namespace
+
+Subcommand add_serve_command(CLI::App& app) {
+  CLI::App* command = app.add_subcommand("serve", kServeSummary);
+  // Everything after `serve`, --help included, goes to parse_serve_config, which knows the flags.
+  command->prefix_command();
+  command->set_help_flag();
+  return {command, [command] {
+            const ServeConfigParse parsed = parse_serve_config(command->remaining(), process_environment());
+            if (!parsed.help.empty()) {
+              std::cout << parsed.help;
+              return 0;
+            }
+            if (!parsed.errors.empty()) {
+              for (const std::string& error : parsed.errors) std::cerr << error << "\n";
+              std::cerr << "Run with --help for more information.\n";
+              return parsed.exit_status;
+            }
+            return serve(parsed.config);
+          }};
+}
+
+}  // namespace vigil::cli

@@ -1,0 +1,248 @@
+#include "cli/serve_config.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include <CLI/CLI.hpp>
+
+extern char** environ;
+
+namespace vigil::cli {
+namespace {
+
+// --NAME -> VIGIL_NAME, dashes as underscores.
+std::string environment_variable(const CLI::Option& option) {
+  std::string name = "VIGIL_";
+  for (char c : option.get_single_name())
+    name += c == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return name;
+}
+
+// The value options: the flags of `vigil serve` other than --help.
+std::vector<CLI::Option*> value_options(CLI::App& command) {
+  std::vector<CLI::Option*> options = command.get_options();
+  std::erase(options, command.get_help_ptr());
+  return options;
+}
+
+// CLI11's checks for a flag's value, reused for its variable: the message a check gives starts with
+// the flag's name, which is replaced by the variable's.
+std::string renamed(const CLI::ParseError& error, const CLI::Option& option, const std::string& variable) {
+  std::string message = error.what();
+  const std::string flag = option.get_name();
+  if (message.starts_with(flag)) message.replace(0, flag.size(), variable);
+  return message;
+}
+
+// The `vigil serve` command, its flags writing into `config`.
+std::unique_ptr<CLI::App> serve_command(ServeConfig& config) {
+  auto command = std::make_unique<CLI::App>(kServeSummary, "vigil serve");
+  command->footer(
+      "Endpoints: POST /v1/simulations, POST /v1/plans, GET /v1/plans, GET|DELETE /v1/plans/{id},\n"
+      "GET /v1/plans/{id}/result, GET /v1/plans/{id}/events (Server-Sent Events), GET /healthz, /readyz,\n"
+      "/metrics (Prometheus), /openapi.yaml. Logs (one line per request) go to standard error; with\n"
+      "--port 0 the line \"listening on http://HOST:PORT\" gives the port chosen. SIGTERM or SIGINT\n"
+      "stops accepting, cancels running plans (within 10 s) and exits 0.");
+  command->add_option("--host", config.host, "IP address to listen on")->capture_default_str();
+  command->add_option("--port", config.port, "TCP port; 0 picks a free one")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535));
+  command->add_option("--workers", config.workers, "CPU threads that run plans (default: the number of cores)")
+      ->check(CLI::Range(1, 1024));
+  command
+      ->add_option("--queue-limit", config.queue_limit, "plans waiting for a worker before POST /v1/plans answers 503")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1000000}));
+  command
+      ->add_option("--body-limit", config.body_limit,
+                   "largest request body in bytes (suffixes KiB, MiB accepted); larger gets 413")
+      ->capture_default_str()
+      ->transform(CLI::Validator(
+          [](std::string& text) {
+            try {
+              text = std::to_string(parse_size(text));
+              return std::string();
+            } catch (const std::invalid_argument& e) {
+              return std::string(e.what());
+            }
+          },
+          CLI::AsSizeValue(false).get_description()))
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 30));
+  command->add_option("--io-threads", config.io_threads, "threads running the sockets")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
+  CLI::Option* request_threads =
+      command
+          ->add_option("--request-threads", config.request_threads,
+                       "threads doing the CPU work of requests: parsing and validating bodies, synchronous "
+                       "simulations (default: the number of cores)")
+          ->check(CLI::Range(1, 1024));
+  // The two exclude each other on the command line; in the environment VIGIL_REQUEST_THREADS wins
+  // (read_environment).
+  command
+      ->add_option("--simulation-threads", config.request_threads,
+                   "deprecated: the former name of --request-threads")
+      ->check(CLI::Range(1, 1024))
+      ->excludes(request_threads);
+  command
+      ->add_option("--request-timeout", config.request_timeout_seconds,
+                   "seconds a client has to send a request (and to read each part of a response); also the "
+                   "keep-alive idle time")
+      ->capture_default_str()
+      ->check(CLI::Range(0.05, 3600.0));
+  command->add_option("--heartbeat", config.heartbeat_seconds, "seconds between comment lines on event streams")
+      ->capture_default_str()
+      ->check(CLI::Range(0.05, 3600.0));
+  command->add_option("--log-level", config.log_level, "trace, debug, info, warn, error, critical or off")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  command->add_option("--data-dir", config.data_dir, "directory of the plan store (plans.sqlite3, created if missing)")
+      ->capture_default_str();
+  command
+      ->add_option("--retention", config.retention,
+                   "how long finished plans stay readable: 7d, 12h, 30m, 90s or seconds; 0 forever")
+      ->capture_default_str()
+      ->check([](const std::string& text) {
+        try {
+          parse_duration(text);
+          return std::string();
+        } catch (const std::invalid_argument& e) {
+          return std::string(e.what());
+        }
+      });
+  command
+      ->add_option("--api-keys", config.api_keys_file,
+                   "file of API keys, one per line (\"KEY [NAME]\"): /v1 then needs Authorization: Bearer KEY "
+                   "and each key sees only its own plans")
+      ->type_name("FILE");
+  command->add_flag("--memory", config.memory, "keep plans in memory only (lost on restart) instead of in --data-dir");
+  return command;
+}
+
+// Gives every flag not on the command line the value of its variable, in the order the flags are
+// declared, through the flag's own checks. A flag whose excluded flag (the new name of a deprecated
+// one) already has a value, from its flag or its variable, keeps it. Returns the errors.
+std::vector<std::string> read_environment(CLI::App& command, const Environment& env, int& exit_status) {
+  std::vector<std::string> errors;
+  for (CLI::Option* option : value_options(command)) {
+    if (option->count() > 0) continue;
+    const std::set<CLI::Option*> excluded = option->get_excludes();
+    if (std::any_of(excluded.begin(), excluded.end(), [](const CLI::Option* o) { return o->count() > 0; })) continue;
+    const std::string variable = environment_variable(*option);
+    const auto value = env.find(variable);
+    if (value == env.end() || value->second.empty()) continue;
+    try {
+      option->add_result(value->second);
+      option->run_callback();
+    } catch (const CLI::ParseError& e) {
+      if (errors.empty()) exit_status = e.get_exit_code();
+      errors.push_back(renamed(e, *option, variable));
+    }
+  }
+  return errors;
+}
+
+}  // namespace
+
+Environment process_environment() {
+  Environment env;
+  for (char** entry = environ; *entry != nullptr; ++entry) {
+    const std::string_view text(*entry);
+    const std::size_t equals = text.find('=');
+    if (equals != std::string_view::npos) env.emplace(text.substr(0, equals), text.substr(equals + 1));
+  }
+  return env;
+}
+
+ServeConfigParse parse_serve_config(const std::vector<std::string>& args, const Environment& env) {
+  ServeConfigParse outcome;
+  const std::unique_ptr<CLI::App> command = serve_command(outcome.config);
+  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
+  try {
+    command->parse(reversed);
+  } catch (const CLI::CallForHelp&) {
+    // Named only now: with envname() set, CLI11 would read the process environment itself.
+    for (CLI::Option* option : value_options(*command)) option->envname(environment_variable(*option));
+    outcome.help = command->help();
+    return outcome;
+  } catch (const CLI::ParseError& e) {
+    outcome.errors.push_back(e.what());
+    outcome.exit_status = e.get_exit_code();
+    return outcome;
+  }
+  outcome.errors = read_environment(*command, env, outcome.exit_status);
+  return outcome;
+}
+
+std::chrono::seconds parse_duration(std::string_view text) {
+  const std::string value_text(text);
+  const auto refuse = [&] {
+    return std::invalid_argument("not a duration: " + value_text + " (e.g. 7d, 12h, 30m, 90s)");
+  };
+  std::size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(value_text, &used);
+  } catch (const std::exception&) {
+    throw refuse();
+  }
+  const std::string_view unit = text.substr(used);
+  double scale = 0;
+  if (unit.empty() || unit == "s") scale = 1;
+  else if (unit == "m") scale = 60;
+  else if (unit == "h") scale = 3600;
+  else if (unit == "d") scale = 86400;
+  if (scale == 0 || !(value >= 0) || value * scale > 1e12) throw refuse();
+  return std::chrono::seconds(static_cast<long long>(value * scale));
+}
+
+std::size_t parse_size(std::string_view text) {
+  // CLI11's reading of units (false: a kb is 1024 bytes), then the number it leaves.
+  std::string bytes(text);
+  std::string error;
+  try {
+    error = CLI::AsSizeValue(false)(bytes);
+  } catch (const CLI::ValidationError& e) {
+    error = e.what();
+  }
+  if (!error.empty()) throw std::invalid_argument(error);
+  std::size_t size = 0;
+  const auto [end, failure] = std::from_chars(bytes.data(), bytes.data() + bytes.size(), size);
+  if (failure != std::errc() || end != bytes.data() + bytes.size())
+    throw std::invalid_argument("Value " + bytes + " could not be converted to UINT");
+  return size;
+}
+
+ApiKeys load_api_keys(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read the API keys file " + name + ": " + std::strerror(errno));
+  ApiKeys keys;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream fields(line);
+    std::string key, owner;
+    if (!(fields >> key) || key[0] == '#') continue;
+    std::getline(fields >> std::ws, owner);
+    while (!owner.empty() && std::isspace(static_cast<unsigned char>(owner.back()))) owner.pop_back();
+    for (char c : key)
+      if (c < 0x21 || c > 0x7e)
+        throw std::runtime_error(name + ":" + std::to_string(n) + ": an API key must be visible ASCII");
+    if (!keys.emplace(key, owner.empty() ? key : owner).second)
+      throw std::runtime_error(name + ":" + std::to_string(n) + ": duplicate API key");
+  }
+  if (in.bad()) throw std::runtime_error("cannot read the API keys file " + name + ": " + std::strerror(errno));
+  if (keys.empty()) throw std::runtime_error("the API keys file " + name + " holds no keys");
+  return keys;
+}
+
+}  // namespace vigil::cli

@@ -1,0 +1,116 @@
+// The configuration of `vigil serve`: what its flags and VIGIL_* environment variables say, read
+// without side effects so that tests can give any command line and environment. Every flag --NAME
+// may also come from VIGIL_NAME (dashes as underscores, upper case); a flag wins over its variable,
+// a variable over the default. An empty variable counts as unset.
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+namespace vigil::cli {
+
+struct ServeConfig {
+  // The IP address the server listens on.
+  std::string host = "127.0.0.1";
+
+  // The TCP port it listens on. 0 lets the system pick a free one; the "listening on" log line then
+  // names it.
+  std::uint16_t port = 8080;
+
+  // The threads that run plans; the workers of one roster are planned in parallel on them. 0 means
+  // one per core.
+  int workers = 0;
+
+  // How many accepted plans may wait for a worker thread; a plan submitted beyond that is refused
+  // with 503.
+  std::size_t queue_limit = 64;
+
+  // The largest request body, in bytes; a larger one is refused with 413.
+  std::size_t body_limit = 1024 * 1024;
+
+  // The threads that run the sockets (accept, read, write, timers). They do no CPU work of requests.
+  int io_threads = 1;
+
+  // The threads that do the CPU work of requests: parsing and validating bodies, synchronous
+  // simulations. 0 means one per core.
+  int request_threads = 0;
+
+  // The seconds a client has to send a whole request, and to read each part of a response; also how
+  // long an idle keep-alive connection stays open.
+  double request_timeout_seconds = 30.0;
+
+  // The seconds between the comment lines that keep an idle event stream open.
+  double heartbeat_seconds = 15.0;
+
+  // The least severe log level written: trace, debug, info, warn, error, critical, or off.
+  std::string log_level = "info";
+
+  // The directory of the durable plan store (plans.sqlite3 in it), created if missing. Unused when
+  // `memory` is set.
+  std::string data_dir = "./vigil-data";
+
+  // How long finished plans stay readable in the durable store, as parse_duration reads it ("7d",
+  // "12h", "30m", "90s" or seconds); a duration of 0 keeps them forever. Kept as written, for the
+  // start-up log line; parse_serve_config accepts only valid durations.
+  std::string retention = "7d";
+
+  // Keep plans in memory only, so that none survives a restart, instead of in `data_dir`.
+  bool memory = false;
+
+  // The file of API keys that load_api_keys reads. Empty: no authentication, and every client sees
+  // every plan.
+  std::string api_keys_file;
+};
+
+// The one-line description of `vigil serve`, in its help and in the program's list of subcommands.
+inline constexpr const char* kServeSummary =
+    "Serve the API over HTTP/1.1 (see openapi.yaml, also at GET /openapi.yaml).";
+
+// Environment variable name -> value (process_environment() for the real one).
+using Environment = std::map<std::string, std::string>;
+Environment process_environment();
+
+// What a `vigil serve` command line and environment come to.
+struct ServeConfigParse {
+  // The configuration to serve with; valid only when `help` and `errors` are both empty.
+  ServeConfig config;
+  // --help was given: the text to print on standard output; the exit status is 0.
+  std::string help;
+  // Why the configuration is unusable, one message per flag or variable, each naming it.
+  std::vector<std::string> errors;
+  // The exit status for `errors`: CLI11's code for the kind of the first error, as the other
+  // subcommands exit on a bad command line.
+  int exit_status = 0;
+};
+
+// Reads `args` (what follows `vigil serve`) and `env`. A bad flag stops the reading (its message is
+// the only error); bad variables are all reported.
+ServeConfigParse parse_serve_config(const std::vector<std::string>& args, const Environment& env);
+
+// "7d", "12h", "30m", "90s" or plain seconds (fractions allowed, truncated to whole seconds); at
+// most 10^12 s. Throws std::invalid_argument "not a duration: TEXT (e.g. ...)" otherwise.
+std::chrono::seconds parse_duration(std::string_view text);
+
+// A number of bytes with an optional unit, any case: b; k, kb, ki, kib (1024 b); m.., g.., t.., p..,
+// e.. likewise (all binary), e.g. "1MiB", "512 KiB", "1048576". Throws std::invalid_argument saying
+// what is wrong otherwise.
+std::size_t parse_size(std::string_view text);
+
+// API key -> owner name (the owner of the plans submitted with that key; keys with the same owner
+// share their plans).
+using ApiKeys = std::unordered_map<std::string, std::string>;
+
+// Reads an API keys file: one key per line, optionally followed by whitespace and an owner name;
+// without a name the key is its own owner. Blank lines and lines starting with # are skipped; a key
+// is visible ASCII. Throws std::runtime_error naming the file (and the line, for a bad key or a
+// duplicate) when it cannot be read, a line is wrong, or it holds no key.
+ApiKeys load_api_keys(const std::filesystem::path& path);
+
+}  // namespace vigil::cli
