@@ -1,0 +1,264 @@
+// The `vigil serve` configuration (cli/serve_config.h) without starting anything: flags, VIGIL_*
+// variables and their precedence, the duration and size parsers, the API keys file.
+#include "cli/serve_config.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+using vigil::cli::Environment;
+using vigil::cli::parse_serve_config;
+using vigil::cli::ServeConfig;
+using vigil::cli::ServeConfigParse;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Parses and requires success.
+ServeConfig config_of(const std::vector<std::string>& args, const Environment& env = {}) {
+  const ServeConfigParse parsed = parse_serve_config(args, env);
+  INFO((parsed.errors.empty() ? std::string() : parsed.errors.front()));
+  REQUIRE(parsed.errors.empty());
+  REQUIRE(parsed.help.empty());
+  return parsed.config;
+}
+
+// A file in a scratch directory removed afterwards.
+class TextFile {
+ public:
+  explicit TextFile(const std::string& text)
+      : path_(fs::temp_directory_path() / ("vigil-serve-config-" + std::to_string(::getpid()) + "-" +
+                                           std::to_string(counter_++))) {
+    std::ofstream(path_, std::ios::binary) << text;
+  }
+  ~TextFile() { fs::remove(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  static inline int counter_ = 0;
+  fs::path path_;
+};
+
+}  // namespace
+
+TEST_CASE("serve config: no flags and no variables give the defaults", "[cli][serve_config]") {
+  const ServeConfig c = config_of({});
+  CHECK(c.host == "127.0.0.1");
+  CHECK(c.port == 8080);
+  CHECK(c.workers == 0);
+  CHECK(c.queue_limit == 64);
+  CHECK(c.body_limit == 1048576);
+  CHECK(c.io_threads == 1);
+  CHECK(c.request_threads == 0);
+  CHECK(c.request_timeout_seconds == 30.0);
+  CHECK(c.heartbeat_seconds == 15.0);
+  CHECK(c.log_level == "info");
+  CHECK(c.data_dir == "./vigil-data");
+  CHECK(c.retention == "7d");
+  CHECK_FALSE(c.memory);
+  CHECK(c.api_keys_file.empty());
+}
+
+TEST_CASE("serve config: every flag sets its field", "[cli][serve_config]") {
+  const ServeConfig c = config_of({"--host", "0.0.0.0", "--port", "0", "--workers", "3", "--queue-limit", "5",
+                                   "--body-limit", "2MiB", "--io-threads", "2", "--request-threads", "4",
+                                   "--request-timeout", "1.5", "--heartbeat", "0.25", "--log-level", "warn",
+                                   "--data-dir", "/srv/vigil", "--retention=12h", "--api-keys", "keys.txt",
+                                   "--memory"});
+  CHECK(c.host == "0.0.0.0");
+  CHECK(c.port == 0);
+  CHECK(c.workers == 3);
+  CHECK(c.queue_limit == 5);
+  CHECK(c.body_limit == 2097152);
+  CHECK(c.io_threads == 2);
+  CHECK(c.request_threads == 4);
+  CHECK(c.request_timeout_seconds == 1.5);
+  CHECK(c.heartbeat_seconds == 0.25);
+  CHECK(c.log_level == "warn");
+  CHECK(c.data_dir == "/srv/vigil");
+  CHECK(c.retention == "12h");
+  CHECK(c.api_keys_file == "keys.txt");
+  CHECK(c.memory);
+}
+
+TEST_CASE("serve config: a flag wins over its variable, a variable over the default", "[cli][serve_config]") {
+  const Environment env = {{"VIGIL_PORT", "9000"},          {"VIGIL_WORKERS", "3"},
+                           {"VIGIL_DATA_DIR", "/from/env"}, {"VIGIL_BODY_LIMIT", "64kb"},
+                           {"VIGIL_MEMORY", "1"},           {"VIGIL_RETENTION", "30m"},
+                           {"VIGIL_HOST", ""},              {"PORT", "1"}};
+  const ServeConfig from_env = config_of({}, env);
+  CHECK(from_env.port == 9000);
+  CHECK(from_env.workers == 3);
+  CHECK(from_env.data_dir == "/from/env");
+  CHECK(from_env.body_limit == 65536);
+  CHECK(from_env.memory);
+  CHECK(from_env.retention == "30m");
+  CHECK(from_env.host == "127.0.0.1");  // an empty variable counts as unset
+
+  const ServeConfig flags = config_of({"--port", "9100", "--data-dir", "/from/flag", "--memory=false"}, env);
+  CHECK(flags.port == 9100);
+  CHECK(flags.data_dir == "/from/flag");
+  CHECK_FALSE(flags.memory);
+  CHECK(flags.workers == 3);  // not on the command line: still from the environment
+
+  CHECK_FALSE(config_of({}, {{"VIGIL_MEMORY", "false"}}).memory);
+}
+
+TEST_CASE("serve config: --simulation-threads is a deprecated alias of --request-threads", "[cli][serve_config]") {
+  CHECK(config_of({"--simulation-threads", "3"}).request_threads == 3);
+  CHECK(config_of({}, {{"VIGIL_SIMULATION_THREADS", "5"}}).request_threads == 5);
+  // The new name's variable wins over the old one's; any flag wins over both variables.
+  const Environment both = {{"VIGIL_REQUEST_THREADS", "6"}, {"VIGIL_SIMULATION_THREADS", "5"}};
+  CHECK(config_of({}, both).request_threads == 6);
+  CHECK(config_of({"--simulation-threads", "2"}, both).request_threads == 2);
+  CHECK(config_of({"--request-threads", "7"}, both).request_threads == 7);
+
+  const ServeConfigParse twice = parse_serve_config({"--request-threads", "2", "--simulation-threads", "3"}, {});
+  REQUIRE(twice.errors.size() == 1);
+  CHECK(twice.errors[0] == "--request-threads excludes --simulation-threads");
+  CHECK(twice.exit_status != 0);
+
+  const ServeConfigParse help = parse_serve_config({"--help"}, {});
+  CHECK_THAT(help.help, Catch::Contains("--simulation-threads INT:INT in [1 - 1024] (Env:VIGIL_SIMULATION_THREADS)"));
+  CHECK_THAT(help.help, Catch::Contains("deprecated: the former name of --request-threads"));
+}
+
+TEST_CASE("serve config: --help gives the help text with every variable", "[cli][serve_config]") {
+  const ServeConfigParse parsed = parse_serve_config({"--port", "1", "--help"}, {{"VIGIL_PORT", "bad"}});
+  CHECK(parsed.errors.empty());
+  CHECK(parsed.exit_status == 0);
+  CHECK_THAT(parsed.help, Catch::StartsWith(std::string(vigil::cli::kServeSummary) + "\nUsage: vigil serve [OPTIONS]\n"));
+  for (const char* variable : {"VIGIL_HOST", "VIGIL_PORT", "VIGIL_WORKERS", "VIGIL_QUEUE_LIMIT", "VIGIL_BODY_LIMIT",
+                               "VIGIL_IO_THREADS", "VIGIL_REQUEST_THREADS", "VIGIL_REQUEST_TIMEOUT",
+                               "VIGIL_HEARTBEAT", "VIGIL_LOG_LEVEL", "VIGIL_DATA_DIR", "VIGIL_RETENTION",
+                               "VIGIL_API_KEYS", "VIGIL_MEMORY"}) {
+    INFO(variable);
+    CHECK_THAT(parsed.help, Catch::Contains(std::string("(Env:") + variable + ")"));
+  }
+  CHECK_THAT(parsed.help, Catch::Contains("Endpoints: "));
+}
+
+TEST_CASE("serve config: a bad flag is the one error, named with CLI11's exit code", "[cli][serve_config]") {
+  const ServeConfigParse range = parse_serve_config({"--port", "70000", "--workers", "0"}, {{"VIGIL_HEARTBEAT", "x"}});
+  REQUIRE(range.errors.size() == 1);
+  CHECK(range.errors[0] == "--port: Value 70000 not in range 0 to 65535");
+  CHECK(range.exit_status == 105);
+
+  const ServeConfigParse unknown = parse_serve_config({"--bogus"}, {});
+  REQUIRE(unknown.errors.size() == 1);
+  CHECK(unknown.errors[0] == "The following argument was not expected: --bogus");
+  CHECK(unknown.exit_status == 109);
+
+  const ServeConfigParse missing = parse_serve_config({"--port"}, {});
+  REQUIRE(missing.errors.size() == 1);
+  CHECK_THAT(missing.errors[0], Catch::StartsWith("--port: "));
+  CHECK(missing.exit_status == 114);
+
+  const ServeConfigParse retention = parse_serve_config({"--retention", "5y"}, {});
+  REQUIRE(retention.errors.size() == 1);
+  CHECK(retention.errors[0] == "--retention: not a duration: 5y (e.g. 7d, 12h, 30m, 90s)");
+
+  const ServeConfigParse level = parse_serve_config({"--log-level", "loud"}, {});
+  REQUIRE(level.errors.size() == 1);
+  CHECK(level.errors[0] == "--log-level: loud not in {trace,debug,info,warn,error,critical,off}");
+
+  const ServeConfigParse size = parse_serve_config({"--body-limit", "2GiB"}, {});
+  REQUIRE(size.errors.size() == 1);
+  CHECK(size.errors[0] == "--body-limit: Value 2147483648 not in range 1 to 1073741824");
+}
+
+TEST_CASE("serve config: every bad variable is an error naming it", "[cli][serve_config]") {
+  const ServeConfigParse parsed = parse_serve_config(
+      {"--workers", "2"},
+      {{"VIGIL_PORT", "70000"}, {"VIGIL_WORKERS", "abc"}, {"VIGIL_RETENTION", "xx"}, {"VIGIL_BODY_LIMIT", "3XB"}});
+  CHECK(parsed.exit_status == 105);
+  // VIGIL_WORKERS is not read: --workers is on the command line.
+  CHECK(parsed.errors ==
+        std::vector<std::string>{
+            "VIGIL_PORT: Value 70000 not in range 0 to 65535",
+            "VIGIL_BODY_LIMIT: xb unit not recognized. Allowed values: "
+            "{b,e,eb,ei,eib,g,gb,gi,gib,k,kb,ki,kib,m,mb,mi,mib,p,pb,pi,pib,t,tb,ti,tib}",
+            "VIGIL_RETENTION: not a duration: xx (e.g. 7d, 12h, 30m, 90s)"});
+}
+
+TEST_CASE("serve config: parse_duration accepts d, h, m, s and plain seconds", "[cli][serve_config]") {
+  using std::chrono::seconds;
+  using vigil::cli::parse_duration;
+  CHECK(parse_duration("7d") == seconds(604800));
+  CHECK(parse_duration("12h") == seconds(43200));
+  CHECK(parse_duration("30m") == seconds(1800));
+  CHECK(parse_duration("90s") == seconds(90));
+  CHECK(parse_duration("45") == seconds(45));
+  CHECK(parse_duration("1.5h") == seconds(5400));
+  CHECK(parse_duration("2.9") == seconds(2));  // truncated
+  CHECK(parse_duration("0") == seconds(0));
+  CHECK(parse_duration("1e12") == seconds(1000000000000));
+  for (const char* refused : {"", "d", "5y", "7 d", "7D", "-1", "-1h", "1e13", "11574075d", "nan", "inf", "abc"}) {
+    INFO("'" << refused << "'");
+    CHECK_THROWS_WITH(parse_duration(refused),
+                      std::string("not a duration: ") + refused + " (e.g. 7d, 12h, 30m, 90s)");
+  }
+}
+
+TEST_CASE("serve config: parse_size accepts bytes with binary units", "[cli][serve_config]") {
+  using vigil::cli::parse_size;
+  CHECK(parse_size("1048576") == 1048576);
+  CHECK(parse_size("2b") == 2);
+  CHECK(parse_size("1k") == 1024);
+  CHECK(parse_size("64kb") == 65536);
+  CHECK(parse_size("512 KiB") == 524288);
+  CHECK(parse_size("1MiB") == 1048576);
+  CHECK(parse_size("1mb") == 1048576);  // binary, as every unit here
+  CHECK(parse_size("1GB") == 1073741824);
+  CHECK(parse_size("0") == 0);
+  CHECK_THROWS_WITH(parse_size("3XB"), Catch::StartsWith("xb unit not recognized. Allowed values: {b,"));
+  CHECK_THROWS_WITH(parse_size("1.5MiB"), "Value 1.5 could not be converted to UINT");
+  CHECK_THROWS_WITH(parse_size("-1"), "Value -1 could not be converted to UINT");
+  CHECK_THROWS_WITH(parse_size("20EiB"), Catch::Contains("overflow"));
+  CHECK_THROWS_AS(parse_size(""), std::invalid_argument);
+  CHECK_THROWS_AS(parse_size("abc"), std::invalid_argument);
+}
+
+TEST_CASE("serve config: an API keys file maps each key to its owner", "[cli][serve_config]") {
+  const TextFile file(
+      "# team keys\n"
+      "key-alice alice\n"
+      "\n"
+      "  key-alice2   alice  \r\n"
+      "key-bob\tBob Smith\n"
+      "key-anon\n"
+      "   # indented comment\n");
+  const vigil::cli::ApiKeys keys = vigil::cli::load_api_keys(file.path());
+  CHECK(keys == vigil::cli::ApiKeys{{"key-alice", "alice"},
+                                    {"key-alice2", "alice"},
+                                    {"key-bob", "Bob Smith"},
+                                    {"key-anon", "key-anon"}});
+}
+
+TEST_CASE("serve config: a bad API keys file names the file and the line", "[cli][serve_config]") {
+  using vigil::cli::load_api_keys;
+  const TextFile duplicate("k1 a\n# comment\nk1 b\n");
+  CHECK_THROWS_WITH(load_api_keys(duplicate.path()), duplicate.path().string() + ":3: duplicate API key");
+
+  const TextFile invisible("k1\nkey\x01two owner\n");
+  CHECK_THROWS_WITH(load_api_keys(invisible.path()),
+                    invisible.path().string() + ":2: an API key must be visible ASCII");
+  const TextFile non_ascii("k\xc3\xa9y owner\n");
+  CHECK_THROWS_WITH(load_api_keys(non_ascii.path()),
+                    non_ascii.path().string() + ":1: an API key must be visible ASCII");
+
+  const TextFile empty("");
+  CHECK_THROWS_WITH(load_api_keys(empty.path()), "the API keys file " + empty.path().string() + " holds no keys");
+  const TextFile comments("# nobody yet\n\n");
+  CHECK_THROWS_WITH(load_api_keys(comments.path()), Catch::EndsWith(" holds no keys"));
+
+  const fs::path missing = fs::temp_directory_path() / "vigil-serve-config-missing-keys";
+  CHECK_THROWS_WITH(load_api_keys(missing),
+                    "cannot read the API keys file " + missing.string() + ": No such file or directory");
+}
