@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -33,12 +34,12 @@ std::vector<CLI::Option*> value_options(CLI::App& command) {
   return options;
 }
 
-// CLI11's checks for a flag's value, reused for its variable: the message a check gives starts with
-// the flag's name, which is replaced by the variable's.
-std::string renamed(const CLI::ParseError& error, const CLI::Option& option, const std::string& variable) {
+// A variable's value goes through its flag's checks, whose messages start with the flag's name: the
+// message with the variable's name instead.
+std::string renamed(const CLI::ParseError& error, const CLI::Option& option) {
   std::string message = error.what();
   const std::string flag = option.get_name();
-  if (message.starts_with(flag)) message.replace(0, flag.size(), variable);
+  if (message.starts_with(flag)) message.replace(0, flag.size(), environment_variable(option));
   return message;
 }
 
@@ -86,7 +87,7 @@ std::unique_ptr<CLI::App> serve_command(ServeConfig& config) {
                        "simulations (default: the number of cores)")
           ->check(CLI::Range(1, 1024));
   // The two exclude each other on the command line; in the environment VIGIL_REQUEST_THREADS wins
-  // (read_environment).
+  // (environment_value).
   command
       ->add_option("--simulation-threads", config.request_threads,
                    "deprecated: the former name of --request-threads")
@@ -127,27 +128,17 @@ std::unique_ptr<CLI::App> serve_command(ServeConfig& config) {
   return command;
 }
 
-// Gives every flag not on the command line the value of its variable, in the order the flags are
-// declared, through the flag's own checks. A flag whose excluded flag (the new name of a deprecated
-// one) already has a value, from its flag or its variable, keeps it. Returns the errors.
-std::vector<std::string> read_environment(CLI::App& command, const Environment& env, int& exit_status) {
-  std::vector<std::string> errors;
-  for (CLI::Option* option : value_options(command)) {
-    if (option->count() > 0) continue;
-    const std::set<CLI::Option*> excluded = option->get_excludes();
-    if (std::any_of(excluded.begin(), excluded.end(), [](const CLI::Option* o) { return o->count() > 0; })) continue;
-    const std::string variable = environment_variable(*option);
-    const auto value = env.find(variable);
-    if (value == env.end() || value->second.empty()) continue;
-    try {
-      option->add_result(value->second);
-      option->run_callback();
-    } catch (const CLI::ParseError& e) {
-      if (errors.empty()) exit_status = e.get_exit_code();
-      errors.push_back(renamed(e, *option, variable));
-    }
-  }
-  return errors;
+// The value of the variable of a flag not on the command line, unless the variable is unset or empty
+// or a flag it excludes (the new name of a deprecated one, or the other way round) already has a
+// value, from its flag or its variable.
+std::optional<std::string> environment_value(const CLI::Option& option, const Environment& env) {
+  if (option.count() > 0) return std::nullopt;
+  const std::set<CLI::Option*> excluded = option.get_excludes();
+  if (std::any_of(excluded.begin(), excluded.end(), [](const CLI::Option* o) { return o->count() > 0; }))
+    return std::nullopt;
+  const auto value = env.find(environment_variable(option));
+  if (value == env.end() || value->second.empty()) return std::nullopt;
+  return value->second;
 }
 
 }  // namespace
@@ -169,7 +160,8 @@ ServeConfigParse parse_serve_config(const std::vector<std::string>& args, const 
   try {
     command->parse(reversed);
   } catch (const CLI::CallForHelp&) {
-    // Named only now: with envname() set, CLI11 would read the process environment itself.
+    // The help names each flag's variable, "(Env:VIGIL_NAME)". Set only now: with an envname(),
+    // parse() would read the process environment itself.
     for (CLI::Option* option : value_options(*command)) option->envname(environment_variable(*option));
     outcome.help = command->help();
     return outcome;
@@ -178,7 +170,18 @@ ServeConfigParse parse_serve_config(const std::vector<std::string>& args, const 
     outcome.exit_status = e.get_exit_code();
     return outcome;
   }
-  outcome.errors = read_environment(*command, env, outcome.exit_status);
+  // In the order the flags are declared, each through its flag's own checks.
+  for (CLI::Option* option : value_options(*command)) {
+    const std::optional<std::string> value = environment_value(*option, env);
+    if (!value) continue;
+    try {
+      option->add_result(*value);
+      option->run_callback();
+    } catch (const CLI::ParseError& e) {
+      if (outcome.errors.empty()) outcome.exit_status = e.get_exit_code();
+      outcome.errors.push_back(renamed(e, *option));
+    }
+  }
   return outcome;
 }
 

@@ -1,7 +1,7 @@
-// The configuration of `vigil serve`: what its flags and VIGIL_* environment variables say, read
-// without side effects so that tests can give any command line and environment. Every flag --NAME
-// may also come from VIGIL_NAME (dashes as underscores, upper case); a flag wins over its variable,
-// a variable over the default. An empty variable counts as unset.
+// The configuration of `vigil serve`: what its flags and VIGIL_* environment variables say, read by
+// parse_serve_config from a command line and an environment it is given (so tests give any). Every
+// flag --NAME may also come from VIGIL_NAME (dashes as underscores, upper case); a flag wins over its
+// variable, a variable over the default. An empty variable counts as unset.
 #pragma once
 
 #include <chrono>

@@ -133,7 +133,8 @@ TEST_CASE("serve config: --help gives the help text with every variable", "[cli]
   const ServeConfigParse parsed = parse_serve_config({"--port", "1", "--help"}, {{"VIGIL_PORT", "bad"}});
   CHECK(parsed.errors.empty());
   CHECK(parsed.exit_status == 0);
-  CHECK_THAT(parsed.help, Catch::StartsWith(std::string(vigil::cli::kServeSummary) + "\nUsage: vigil serve [OPTIONS]\n"));
+  CHECK_THAT(parsed.help,
+             Catch::StartsWith(std::string(vigil::cli::kServeSummary) + "\nUsage: vigil serve [OPTIONS]\n"));
   for (const char* variable : {"VIGIL_HOST", "VIGIL_PORT", "VIGIL_WORKERS", "VIGIL_QUEUE_LIMIT", "VIGIL_BODY_LIMIT",
                                "VIGIL_IO_THREADS", "VIGIL_REQUEST_THREADS", "VIGIL_REQUEST_TIMEOUT",
                                "VIGIL_HEARTBEAT", "VIGIL_LOG_LEVEL", "VIGIL_DATA_DIR", "VIGIL_RETENTION",
