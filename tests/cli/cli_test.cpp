@@ -43,10 +43,11 @@ class Scratch {
     std::ofstream(p) << text;
     return p;
   }
-  // Runs `vigil <args>` through the shell with stdout and stderr captured in files.
-  Run vigil(const std::string& args) const {
-    const std::string cmd = std::string("'") + VIGIL_BINARY + "' " + args + " >'" + (dir_ / "out").string() +
-                            "' 2>'" + (dir_ / "err").string() + "'";
+  // Runs `vigil <args>` through the shell, after the shell's variable assignments `env` if any, with
+  // stdout and stderr captured in files.
+  Run vigil(const std::string& args, const std::string& env = "") const {
+    const std::string cmd = env + (env.empty() ? "'" : " '") + VIGIL_BINARY + "' " + args + " >'" +
+                            (dir_ / "out").string() + "' 2>'" + (dir_ / "err").string() + "'";
     const int status = std::system(cmd.c_str());
     Run r;
     r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -220,4 +221,25 @@ TEST_CASE("vigil optimize: the example's plan, fed back into vigil simulate, rep
     CHECK(w["summary"][key].get<double>() ==
           Approx(simulated["summary"][key].get<double>()).epsilon(1e-6).margin(2e-6));
   }
+}
+
+TEST_CASE("vigil serve: the command line and the environment reach the serve configuration", "[cli]") {
+  Scratch s;
+  const Run help = s.vigil("serve --help");
+  CHECK(help.exit_code == 0);
+  CHECK_THAT(help.out, Catch::StartsWith("Serve the API over HTTP/1.1"));
+  CHECK_THAT(help.out, Catch::Contains("--request-threads INT:INT in [1 - 1024] (Env:VIGIL_REQUEST_THREADS)"));
+
+  const Run bad_flag = s.vigil("serve --memory --port 70000");
+  CHECK(bad_flag.exit_code == 105);
+  CHECK(bad_flag.err == "--port: Value 70000 not in range 0 to 65535\nRun with --help for more information.\n");
+
+  const Run bad_variable = s.vigil("serve --memory --port 0 --workers 2 </dev/null", "VIGIL_SIMULATION_THREADS=0");
+  CHECK(bad_variable.exit_code == 105);
+  CHECK(bad_variable.err ==
+        "VIGIL_SIMULATION_THREADS: Value 0 not in range 1 to 1024\nRun with --help for more information.\n");
+
+  const Run unexpected = s.vigil("serve --memory extra");
+  CHECK(unexpected.exit_code == 109);
+  CHECK_THAT(unexpected.err, Catch::StartsWith("The following argument was not expected: extra\n"));
 }
