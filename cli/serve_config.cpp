@@ -14,6 +14,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "server/route_table.h"
+
 extern char** environ;
 
 namespace vigil::cli {
@@ -43,15 +45,32 @@ std::string renamed(const CLI::ParseError& error, const CLI::Option& option) {
   return message;
 }
 
+// "Endpoints:" and one line per route of the server's route table (the web page's files as one
+// line), so that the help never lists another set of routes than the server serves.
+std::string endpoint_list() {
+  const std::vector<server::RouteInfo> routes = server::route_table();
+  std::size_t path_width = 1;  // "/", the web page
+  for (const server::RouteInfo& route : routes)
+    if (route.in_openapi) path_width = std::max(path_width, route.path.size());
+  const auto line = [&](std::string method, std::string path, const std::string& summary) {
+    method.resize(8, ' ');
+    path.resize(path_width, ' ');
+    return "  " + method + path + "  " + summary + "\n";
+  };
+  std::string out = "Endpoints:\n";
+  for (const server::RouteInfo& route : routes)
+    if (route.in_openapi) out += line(route.method, route.path, route.summary);
+  return out + line("GET", "/", "The web page (and its files)") + "\n";
+}
+
 // The `vigil serve` command, its flags writing into `config`.
 std::unique_ptr<CLI::App> serve_command(ServeConfig& config) {
   auto command = std::make_unique<CLI::App>(kServeSummary, "vigil serve");
-  command->footer(
-      "Endpoints: POST /v1/simulations, POST /v1/plans, GET /v1/plans, GET|DELETE /v1/plans/{id},\n"
-      "GET /v1/plans/{id}/result, GET /v1/plans/{id}/events (Server-Sent Events), GET /healthz, /readyz,\n"
-      "/metrics (Prometheus), /openapi.yaml. Logs (one line per request) go to standard error; with\n"
-      "--port 0 the line \"listening on http://HOST:PORT\" gives the port chosen. SIGTERM or SIGINT\n"
-      "stops accepting, cancels running plans (within 10 s) and exits 0.");
+  command->footer(endpoint_list() +
+                  "Logs (one line per request) go to standard error; with --port 0 the line\n"
+                  "\"listening on http://HOST:PORT\" gives the port chosen. SIGTERM or SIGINT stops accepting\n"
+                  "and gives running plans 10 s to stop: with the durable store they stay queued and run again\n"
+                  "at the next start; with --memory they are cancelled. Then it exits 0.");
   command->add_option("--host", config.host, "IP address to listen on")->capture_default_str();
   command->add_option("--port", config.port, "TCP port; 0 picks a free one")
       ->capture_default_str()

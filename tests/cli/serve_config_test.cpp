@@ -1,11 +1,14 @@
 // The `vigil serve` configuration (cli/serve_config.h) without starting anything: flags, VIGIL_*
 // variables and their precedence, the duration and size parsers, the API keys file.
 #include "cli/serve_config.h"
+#include "server/route_table.h"
 
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -142,7 +145,33 @@ TEST_CASE("serve config: --help gives the help text with every variable", "[cli]
     INFO(variable);
     CHECK_THAT(parsed.help, Catch::Contains(std::string("(Env:") + variable + ")"));
   }
-  CHECK_THAT(parsed.help, Catch::Contains("Endpoints: "));
+  CHECK_THAT(parsed.help, Catch::Contains("\nEndpoints:\n"));
+}
+
+TEST_CASE("serve config: --help lists every route of the server's table", "[cli][serve_config]") {
+  // The help's "Endpoints:" lines, as (method, path) -> the rest of the line.
+  std::istringstream help(parse_serve_config({"--help"}, {}).help);
+  std::map<std::pair<std::string, std::string>, std::string> listed;
+  std::string line;
+  while (std::getline(help, line) && line != "Endpoints:") {}
+  while (std::getline(help, line) && !line.empty()) {
+    std::istringstream words(line);
+    std::string method, path, summary;
+    words >> method >> path >> std::ws;
+    std::getline(words, summary);
+    listed[{method, path}] = summary;
+  }
+  std::size_t documented = 0;
+  for (const vigil::server::RouteInfo& route : vigil::server::route_table()) {
+    if (!route.in_openapi) continue;  // the web page's files: one line for "/"
+    ++documented;
+    INFO(route.method << " " << route.path);
+    REQUIRE(listed.count({route.method, route.path}) == 1);
+    CHECK(listed[{route.method, route.path}] == route.summary);
+  }
+  CHECK(documented >= 13);
+  CHECK(listed.count({"GET", "/"}) == 1);
+  CHECK(listed.size() == documented + 1);
 }
 
 TEST_CASE("serve config: a bad flag is the one error, named with CLI11's exit code", "[cli][serve_config]") {
