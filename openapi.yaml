@@ -873,8 +873,13 @@ components:
         preparation_days: {type: integer, minimum: 0, maximum: 30, default: 0}
         method:
           type: string
-          enum: [default, gradient_descent]
+          enum: [default, gradient_descent, thorough]
           default: default
+          description: >-
+            default: the fast multi-start search. gradient_descent: the paper's projected gradient
+            descent (slow; the reproduction baseline). thorough: a wider, slower search (every
+            sleep structure per free gap, random bang-bang light starts; tens of times the
+            default's cost), never below the default.
         step_minutes: {type: number, exclusiveMinimum: 0, maximum: 1440, default: 10}
         timezone: {$ref: '#/components/schemas/TimeZone'}
         workers:
@@ -996,7 +1001,7 @@ components:
           type: object
           required: [method, iterations, evaluations, starts, converged, termination, seconds]
           properties:
-            method: {type: string, enum: [default, gradient_descent]}
+            method: {type: string, enum: [default, gradient_descent, thorough]}
             iterations: {type: integer}
             evaluations: {type: integer}
             starts: {type: integer}
@@ -1029,7 +1034,7 @@ components:
             horizon: {$ref: '#/components/schemas/Interval'}
             preparation_days: {type: integer}
             naps: {type: boolean}
-            method: {type: string, enum: [default, gradient_descent]}
+            method: {type: string, enum: [default, gradient_descent, thorough]}
             light:
               type: object
               properties:

@@ -277,11 +277,17 @@ std::string_view objective_to_name(PlanObjective objective) {
 std::optional<PlanMethod> method_from_name(std::string_view name) {
   if (name == "default") return PlanMethod::kDefault;
   if (name == "gradient_descent") return PlanMethod::kGradientDescent;
+  if (name == "thorough") return PlanMethod::kThorough;
   return std::nullopt;
 }
 
 std::string_view method_to_name(PlanMethod method) {
-  return method == PlanMethod::kDefault ? "default" : "gradient_descent";
+  switch (method) {
+    case PlanMethod::kDefault: return "default";
+    case PlanMethod::kGradientDescent: return "gradient_descent";
+    case PlanMethod::kThorough: return "thorough";
+  }
+  return "default";
 }
 
 PlanRequest parse_plan_request(const json& root) {

@@ -8,7 +8,7 @@
 //                                                                    [0, max_lux] per cell
 //   "naps": true,                                    may a nap precede a shift besides main sleep?
 //   "preparation_days": 0,                           whole days, 0..30, planned before the horizon
-//   "method": "default" | "gradient_descent",        default "default"
+//   "method": "default" | "gradient_descent" | "thorough",  default "default"
 //   "step_minutes": 10,                              trace sampling, as in simulate
 //   "timezone": "Europe/Berlin",                     optional IANA time zone (see below)
 //   "workers": [{                                    1..kMaxWorkers, planned one after the other
@@ -61,7 +61,7 @@ inline constexpr double kDefaultLightStepMinutes = 15.0;
 inline constexpr double kMinLightStepMinutes = 1.0, kMaxLightStepMinutes = 1440.0;
 
 inline constexpr std::string_view kObjectiveNames = "shift_alertness, cumulative_alertness";
-inline constexpr std::string_view kMethodNames = "default, gradient_descent";
+inline constexpr std::string_view kMethodNames = "default, gradient_descent, thorough";
 
 std::optional<PlanObjective> objective_from_name(std::string_view name);
 std::string_view objective_to_name(PlanObjective objective);

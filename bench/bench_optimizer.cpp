@@ -3,7 +3,10 @@
 //       on the three-night scenarios, with and without naps (target: >= 10x faster);
 //   (b) median wall time of one three-night plan on one core (target: <= 50 ms);
 //   (c) cost against horizon length: night-shift rosters of 3, 7, 14 and 28 days (target: close to
-//       linear in the number of days).
+//       linear in the number of days);
+//   (d) cost in evaluation-equivalents (plan wall time over one forward+adjoint run at the same
+//       horizon; goal for the default: <= 100) and the default's gain over the spontaneous
+//       baseline against the thorough method's, on those rosters and the roster families.
 // Times are wall-clock medians of repeated runs after a warm-up. The entrained start state is
 // memoized in-process (core/internal/entrainment.h), so every timed run after the warm-up reuses it: the
 // figures are the optimizer's, not the entrainment's (~25 ms once per habitual light and clock).
@@ -12,9 +15,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <random>
+#include <string>
 #include <vector>
 
 #include "core/plan_optimizer.h"
+#include "paper/roster_families.h"
 #include "paper/scenarios.h"
 
 using namespace vigil;
@@ -174,12 +180,69 @@ void horizon_scaling() {
               "    forward+adjoint run of the model; the iteration budget (max_total_iterations) is fixed.\n");
 }
 
+// A plan's cost in evaluation-equivalents (its wall time over one forward + adjoint run at the
+// same horizon, measured right before it) and its gain over the spontaneous baseline.
+struct Measured {
+  double equivalents = 0.0;
+  double ms = 0.0;
+  double objective = 0.0;
+  double gain = 0.0;
+};
+
+Measured measure(const PlanProblem& p, PlanMethod method, int runs) {
+  PlanOptimizerOptions o;
+  o.method = method;
+  const double spontaneous = evaluate_schedule(p, spontaneous_schedule(p)).objective;
+  PlanOutcome out = optimize_plan(p, o);  // warm-up
+  std::vector<double> eq, ms;
+  for (int rep = 0; rep < runs; ++rep) {
+    const double unit = evaluation_seconds(p, o);
+    const Clock::time_point t0 = Clock::now();
+    out = optimize_plan(p, o);
+    const double wall = since(t0);
+    eq.push_back(wall / unit);
+    ms.push_back(1e3 * wall);
+  }
+  return {median(eq), median(ms), out.metrics.objective, out.metrics.objective - spontaneous};
+}
+
+// (d) The cost in the model's own unit, and the default against the thorough search: night rosters
+// of 3, 7, 14 and 28 days, and the roster families of paper/roster_families.h (seeded as in
+// tests/core/plan_families_test.cpp).
+void evaluation_equivalents() {
+  std::printf("\n(d) evaluation-equivalents per plan (plan wall time / one forward+adjoint run at the same\n"
+              "    horizon, medians) and objective; gain = objective - spontaneous baseline's\n");
+  std::printf("%-18s %8s | %9s %9s %10s %10s | %9s %9s %10s %10s\n", "roster", "eval ms", "def. eq",
+              "def. ms", "def. J", "def. gain", "thr. eq", "thr. ms", "thr. J", "thr. gain");
+  auto row = [](const std::string& name, const PlanProblem& p, int runs) {
+    const double unit = 1e3 * evaluation_seconds(p);
+    const Measured d = measure(p, PlanMethod::kDefault, runs);
+    const Measured t = measure(p, PlanMethod::kThorough, 1);
+    std::printf("%-18s %8.3f | %9.0f %9.1f %10.4f %10.4f | %9.0f %9.1f %10.4f %10.4f\n", name.c_str(), unit,
+                d.equivalents, d.ms, d.objective, d.gain, t.equivalents, t.ms, t.objective, t.gain);
+  };
+  for (int days : {3, 7, 14, 28}) row("nights x" + std::to_string(days), paper::night_roster(days), days <= 7 ? 5 : 3);
+  for (paper::RosterFamily f : paper::kRosterFamilies) {
+    std::mt19937 rng(paper::kRosterFamilySeed);
+    for (int i = 0; i < paper::kRosterFamilySamples; ++i) {
+      const PlanProblem p = paper::roster_family_roster(f, rng);
+      row(std::string(paper::roster_family_name(f)) + " #" + std::to_string(i) + (p.naps ? " naps" : ""), p, 3);
+    }
+  }
+}
+
 }  // namespace
 
-int main() {
+// With --evaluation-equivalents only section (d) runs.
+int main(int argc, char** argv) {
   std::printf("vigil_optimizer_bench: optimizer cost (wall time; entrainment memoized in-process)\n\n");
+  if (argc > 1 && std::string(argv[1]) == "--evaluation-equivalents") {
+    evaluation_equivalents();
+    return 0;
+  }
   time_to_target();
   one_plan();
   horizon_scaling();
+  evaluation_equivalents();
   return 0;
 }

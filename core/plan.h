@@ -37,12 +37,14 @@ struct LightLimit {
 
 enum class EpisodeKind { kMain, kNap };
 
-// Why a switch happened where it did. Only kFree and kComfort switches are subject to the comfort
-// windows; the others are forced by the roster or the window and exempt (issue 3, item 8).
+// Why a switch happened where it did. Every onset has D_v in [2.46, 3.43] and every wake D_v in
+// [1.45, 2.11] except forced ones: an onset at a shift's end with D_v already above 3.43, a wake at a
+// shift's start or the window's end, and the asleep start of the window. No onset is ever below
+// 2.46, where the model's sleep cannot begin.
 enum class SwitchCause {
   kScheduled,     // at the schedule's requested time, inside its comfort window
   kComfortLimit,  // moved to the edge of its comfort window (the requested time was outside it)
-  kShiftEnd,      // sleep started at the end of a shift
+  kShiftEnd,      // sleep started at the end of a shift (in a plan: D_v was above 3.43 there)
   kShiftStart,    // woken by the start of a shift
   kWindowStart,   // asleep at the start of the plan window (entrained state)
   kWindowEnd,     // still asleep at the end of the plan window (the episode is clipped)

@@ -23,6 +23,13 @@ enum class PlanMethod {
   // with the step chosen by a line search over eta in {0} U {10^k : k = -10, -9.8, ..., 2} as in
   // Yin et al.'s public code. Slow; kept as the reproduction baseline.
   kGradientDescent,
+  // A wider, slower search towards the frontier, used as the default's oracle in the tests: the
+  // default's search, then, free gap by free gap, every sleep structure that fits there (none, one
+  // to three sleeps placed early or late, each with or without a nap before a shift when naps are
+  // allowed), each from the best plan so far and kept when it improves; then random bang-bang light
+  // from the best structure. Every candidate goes through the final pass and the best is returned,
+  // so it is never below the default. Its budget is 20 max_total_iterations.
+  kThorough,
 };
 
 struct PlanProgress {
@@ -74,6 +81,13 @@ struct PlanOutcome {
 };
 
 PlanOutcome optimize_plan(const PlanProblem& problem, const PlanOptimizerOptions& options = {});
+
+// The optimizer's unit of cost: the wall time [s] of one forward + adjoint run of the model on
+// `problem` at options.optimization_step_hours (median of `repetitions`). A plan's wall time
+// divided by it ("evaluation-equivalents") compares optimizer costs across horizons and machine
+// loads.
+double evaluation_seconds(const PlanProblem& problem, const PlanOptimizerOptions& options = {},
+                          int repetitions = 21);
 
 // The baselines of every plan (issue 3, item 5), each with the habitual light and forced wake
 // during shifts:

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include <nlopt.h>
 
@@ -17,12 +18,6 @@ using Clock = std::chrono::steady_clock;
 
 // The optimization variables: per light cell u = v / v_ref (v = lux^p, so u in [0, 1] for the
 // brightest cell), then per intended episode its requested onset and wake [h].
-struct Layout {
-  size_t cells = 0, episodes = 0;
-  double v_ref = 1.0;
-  size_t size() const { return cells + 2 * episodes; }
-};
-
 class Problem {
  public:
   Problem(const PlanContext& ctx, const PlanOptimizerOptions& o)
@@ -102,17 +97,22 @@ class Problem {
     return out;
   }
 
+  const PlanContext& context() const { return ctx_; }
+  int evaluations = 0;  // forward runs so far (with or without the adjoint)
+
+ private:
   const PlanContext& ctx_;
   const PlanOptimizerOptions& o_;
   TunableScheduleRun run_;
   std::vector<FreeGap> gaps_;
   double v_ref_ = 0.0;
-  int evaluations = 0;
 };
 
 // Shared state of a whole optimization: budget, progress, cancellation, best point.
 struct Search {
+  explicit Search(const PlanOptimizerOptions& options) : o(options) {}
   const PlanOptimizerOptions& o;
+  int limit = o.max_total_iterations;  // iterations over all starts
   Clock::time_point started = Clock::now();
   int iterations = 0;
   double best = -std::numeric_limits<double>::infinity();
@@ -122,8 +122,8 @@ struct Search {
 
   bool should_stop() {
     if (o.cancel && o.cancel->load(std::memory_order_relaxed)) cancelled = true;
-    if (iterations >= o.max_total_iterations) hit_limit = true;
-    return cancelled || iterations >= o.max_total_iterations;
+    if (iterations >= limit) hit_limit = true;
+    return cancelled || iterations >= limit;
   }
   // The best point of the current local search (begin_local() resets it).
   double local_best = -std::numeric_limits<double>::infinity();
@@ -293,6 +293,9 @@ std::vector<Start> make_starts(const PlanContext& ctx, const PlanOptimizerOption
     return starts;
   }
   starts.push_back({"spontaneous sleep", {habitual, intended_from_intervals(p, intervals(spontaneous))}});
+  // No intended sleep: the worker sleeps only when D_v reaches 3.43 and wakes at 1.45 (or at the
+  // next shift); the projection then adopts those episodes as intended ones.
+  starts.push_back({"latest sleep", {habitual, {}}});
   if (p.naps) {
     starts.push_back({"spontaneous sleep + naps",
                       {habitual, with_naps(p, intended_from_intervals(p, intervals(spontaneous)))}});
@@ -306,57 +309,215 @@ std::vector<Start> make_starts(const PlanContext& ctx, const PlanOptimizerOption
   return starts;
 }
 
+// Successive halving over the starts: every start gets a short local search, the better half
+// continues with twice the budget, and so on until one is left. Returns the last two candidates
+// (the final pass may prefer the runner-up) and, through the pointers, whether the winner met its
+// tolerance and which start it came from.
+std::vector<TunableInput> successive_halving(Problem& problem, Search& search,
+                                             const std::vector<Start>& starts, bool* converged,
+                                             std::string* best_name) {
+  struct Candidate {
+    size_t start;
+    TunableInput input;
+    double J;
+    bool converged;
+  };
+  std::vector<Candidate> pool, finalists;
+  for (size_t i = 0; i < starts.size(); ++i) pool.push_back({i, starts[i].input, -INFINITY, false});
+  int budget = std::max(10, search.o.max_iterations_per_start / 8);
+  *converged = true;
+  while (!pool.empty() && !search.should_stop()) {
+    for (Candidate& c : pool) {
+      if (search.should_stop()) break;
+      const double before = search.best;
+      search.begin_local();
+      local_search(problem, search, c.input, budget, &c.converged);
+      if (search.local_best > -std::numeric_limits<double>::infinity()) {
+        c.J = search.local_best;
+        c.input = problem.project(search.local_input);
+      }
+      if (search.best > before) *best_name = starts[c.start].name;
+    }
+    std::sort(pool.begin(), pool.end(), [](const Candidate& a, const Candidate& b) { return a.J > b.J; });
+    if (pool.size() <= 2) finalists.assign(pool.begin(), pool.end());
+    if (pool.size() == 1) {
+      *converged = pool[0].converged;
+      break;
+    }
+    pool.resize((pool.size() + 1) / 2);
+    budget *= 2;
+  }
+  std::vector<TunableInput> out;
+  for (const Candidate& c : finalists) out.push_back(c.input);
+  return out;
+}
+
+// The default's last pass (see optimize_plan): per free gap, one structure (no intended sleep)
+// with a short local search.
+constexpr int kLatestSleepBudget = 20;
+const std::vector<std::vector<IntendedEpisode>> kNoIntendedSleep = {{}};
+
+// --- the thorough method: the default's search, then every sleep structure of each free gap in
+// turn, then random bang-bang light ---
+
+// Sleep structures for one free gap: none; one to three sleeps where each gets at least
+// kMinStructureSleepHours with kMinStructureWakeHours awake between them, placed early or late in
+// their share of the gap; and, before a shift when naps are allowed, each of those followed by a
+// two-hour nap that the shift ends. The forward run moves every onset and wake onto its comfort
+// window, so the placements only need to start the local search in the right basin.
+constexpr double kMinStructureSleepHours = 2.0;
+constexpr double kMinStructureWakeHours = 4.0;
+constexpr double kStructureNapHours = 2.0;
+
+std::vector<std::vector<IntendedEpisode>> gap_structures(const FreeGap& g, int gap, bool naps) {
+  std::vector<std::vector<IntendedEpisode>> out = {{}};
+  const bool with_nap_options = naps && g.before_shift;
+  for (bool nap : {false, true}) {
+    if (nap && !with_nap_options) continue;
+    // The main sleeps share [g.start, end); a nap takes the gap's last kStructureNapHours.
+    const double end = nap ? g.end - kStructureNapHours - kMinStructureWakeHours : g.end;
+    const IntendedEpisode nap_episode{gap, g.end - kStructureNapHours, g.end, EpisodeKind::kNap};
+    if (nap && end - g.start < 0) continue;
+    if (nap) out.push_back({nap_episode});
+    for (int k = 1; k <= 3; ++k) {
+      const double share = (end - g.start) / k;
+      if (share < kMinStructureSleepHours + kMinStructureWakeHours) break;
+      for (bool early : {true, false}) {
+        std::vector<IntendedEpisode> eps;
+        for (int i = 0; i < k; ++i) {
+          const double a = g.start + share * i, b = a + share;
+          const double sleep = std::max(kMinStructureSleepHours, 0.5 * share);
+          eps.push_back(early ? IntendedEpisode{gap, a, a + sleep, EpisodeKind::kMain}
+                              : IntendedEpisode{gap, b - sleep, b, EpisodeKind::kMain});
+        }
+        if (nap) eps.push_back(nap_episode);
+        out.push_back(eps);
+      }
+    }
+  }
+  return out;
+}
+
+// `base` with the episodes of free gap `gap` replaced by `structure`.
+TunableInput with_gap_structure(const TunableInput& base, int gap,
+                                const std::vector<IntendedEpisode>& structure) {
+  TunableInput out = base;
+  out.episodes.clear();
+  for (const IntendedEpisode& e : base.episodes)
+    if (e.gap != gap) out.episodes.push_back(e);
+  out.episodes.insert(out.episodes.end(), structure.begin(), structure.end());
+  std::sort(out.episodes.begin(), out.episodes.end(), [](const IntendedEpisode& a, const IntendedEpisode& b) {
+    return a.gap != b.gap ? a.gap < b.gap : a.onset < b.onset;
+  });
+  return out;
+}
+
+constexpr int kThoroughBudgetFactor = 20;     // its total budget, in max_total_iterations
+constexpr int kThoroughLocalBudget = 60;      // evaluations of each structure's local search
+constexpr int kThoroughRandomStarts = 8;      // bang-bang light starts
+constexpr double kBangBangBlockHours = 2.0;   // the random light switches at most this often
+constexpr unsigned kThoroughSeed = 20261217;  // fixed: the same request gives the same plan
+
+// One local search from `in`; replaces `best` (and its objective) if it found better.
+void try_start(Problem& problem, Search& search, const TunableInput& in, int budget,
+               TunableInput* best, double* best_J) {
+  if (search.should_stop()) return;
+  TunableInput x = in;
+  if (!problem.context().problem.naps) x.episodes = drop_naps(problem.context().problem, x.episodes);
+  search.begin_local();
+  bool converged = false;
+  local_search(problem, search, x, budget, &converged);
+  if (search.local_best > *best_J) {
+    *best_J = search.local_best;
+    *best = problem.project(search.local_input);
+  }
+}
+
+// Improves `best` free gap by free gap: a local search of `budget` evaluations from `best` with the
+// gap's episodes replaced by each of structures(gap), kept when it improves (and then the base of
+// the next gap's trials).
+template <class Structures>
+TunableInput gap_by_gap(Problem& problem, Search& search, TunableInput best, double* best_J,
+                        int budget, const Structures& structures) {
+  const size_t gaps = free_gaps(problem.context().problem).size();
+  for (size_t g = 0; g < gaps; ++g) {
+    const TunableInput base = best;
+    for (const std::vector<IntendedEpisode>& st : structures(static_cast<int>(g)))
+      try_start(problem, search, with_gap_structure(base, static_cast<int>(g), st), budget, &best, best_J);
+  }
+  return best;
+}
+
+// Improves `best` gap by gap over the sleep structures of gap_structures, then from random
+// bang-bang light with the best structure found. Returns the candidates for the final pass.
+std::vector<TunableInput> thorough_search(Problem& problem, Search& search, TunableInput best) {
+  const PlanProblem& p = problem.context().problem;
+  const std::vector<FreeGap> gaps = free_gaps(p);
+  double best_J = search.best;
+  std::vector<TunableInput> candidates = {best};
+  best = gap_by_gap(problem, search, best, &best_J, kThoroughLocalBudget,
+                    [&](int g) { return gap_structures(gaps[g], g, p.naps); });
+  candidates.push_back(best);
+  std::mt19937 rng(kThoroughSeed);
+  std::bernoulli_distribution bright(0.5);
+  for (int r = 0; r < kThoroughRandomStarts; ++r) {
+    TunableInput start = best;
+    double block_end = -1.0;
+    bool on = false;
+    for (size_t i = 0; i < p.light.size(); ++i) {
+      if (p.light[i].start >= block_end) {
+        on = bright(rng);
+        block_end = p.light[i].start + kBangBangBlockHours;
+      }
+      start.drive[i] = TunableScheduleRun::drive_from_lux(on ? p.light[i].max_lux : p.light[i].min_lux,
+                                                          problem.context().model);
+    }
+    try_start(problem, search, start, 2 * kThoroughLocalBudget, &best, &best_J);
+  }
+  candidates.push_back(best);
+  return candidates;
+}
+
 }  // namespace
 
 PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
   PlanOutcome out;
   PlanContext ctx(p);
   Problem problem(ctx, o);
-  Search search{o, Clock::now(), 0, -std::numeric_limits<double>::infinity(), {}, false, false,
-                -std::numeric_limits<double>::infinity(), {}};
+  Search search{o};
   std::vector<Start> starts = make_starts(ctx, o);
   out.starts = static_cast<int>(starts.size());
   bool all_converged = true;
   std::string best_name;
-  std::vector<TunableInput> final_inputs;  // the last candidates of the default method
+  std::vector<TunableInput> final_inputs;  // candidates besides the best point
   if (o.method == PlanMethod::kGradientDescent) {
-    bool c = false;
-    gradient_descent(problem, search, starts[0].input, &c);
-    all_converged = c;
+    gradient_descent(problem, search, starts[0].input, &all_converged);
     best_name = starts[0].name;
   } else {
-    // Successive halving: every start gets a short run, the better half continues, and so on.
-    struct Candidate {
-      size_t start;
-      TunableInput input;
-      double J;
-      bool converged;
-    };
-    std::vector<Candidate> pool, finalizts;
-    for (size_t i = 0; i < starts.size(); ++i) pool.push_back({i, starts[i].input, -INFINITY, false});
-    int budget = std::max(10, o.max_iterations_per_start / 8);
-    while (!pool.empty() && !search.should_stop()) {
-      for (Candidate& c : pool) {
-        if (search.should_stop()) break;
-        const double before = search.best;
-        search.begin_local();
-        local_search(problem, search, c.input, budget, &c.converged);
-        if (search.local_best > -std::numeric_limits<double>::infinity()) {
-          c.J = search.local_best;
-          c.input = problem.project(search.local_input);
-        }
-        if (search.best > before) best_name = starts[c.start].name;
+    final_inputs = successive_halving(problem, search, starts, &all_converged, &best_name);
+    if (!search.best_input.drive.empty()) {
+      // Free gap by free gap, the latest sleep instead of the intended one: onsets at 3.43, where
+      // the local search does not go by itself (at an onset held at 2.46 its gradient is one-sided).
+      const double before = search.best;
+      double best_J = before;
+      const TunableInput polished = gap_by_gap(problem, search, search.best_input, &best_J,
+                                               kLatestSleepBudget, [](int) { return kNoIntendedSleep; });
+      if (best_J > before) {
+        final_inputs.push_back(polished);
+        best_name += " + latest sleep";
       }
-      std::sort(pool.begin(), pool.end(), [](const Candidate& a, const Candidate& b) { return a.J > b.J; });
-      if (pool.size() <= 2) finalizts.assign(pool.begin(), pool.end());
-      if (pool.size() == 1) {
-        all_converged = pool[0].converged;
-        break;
-      }
-      pool.resize((pool.size() + 1) / 2);
-      budget *= 2;
     }
-    for (const Candidate& c : finalizts) final_inputs.push_back(c.input);
+    if (o.method == PlanMethod::kThorough && !search.best_input.drive.empty() && !search.cancelled) {
+      // The default's search ran within the default's budget, so its candidates are the
+      // default's plan: thorough, keeping them, never returns less.
+      search.limit *= kThoroughBudgetFactor;
+      search.hit_limit = false;
+      const double before = search.best;
+      for (const TunableInput& c : thorough_search(problem, search, search.best_input))
+        final_inputs.push_back(c);
+      if (search.best > before) best_name = "structure search";
+      out.starts += static_cast<int>(free_gaps(p).size()) + kThoroughRandomStarts;
+    }
   }
   if (search.cancelled && o.skip_final_pass_when_cancelled) {
     out.termination = PlanTermination::kCancelled;
@@ -372,26 +533,59 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
   out.evaluations = problem.evaluations;
   out.structure = best_name;
   // The final pass (1-minute step, comfort windows re-enforced, whole seconds) can move a plan a
-  // little, or more when it drops a sleep that became a nap; of the best point and the last two
-  // candidates, keep the best after it.
+  // little, or more when it drops a sleep that became a nap; of the best point and the other
+  // candidates, keep the best after it. The default tries the others only if the best one lost
+  // more than 1% (of |J|, at least 0.1) there; thorough tries them all.
   std::vector<TunableInput> finals = {search.best_input.drive.empty() ? starts[0].input
                                                                       : search.best_input};
   for (const TunableInput& f : final_inputs) finals.push_back(f);
-  // The others are tried only if the best one lost more than 1% (of |J|, at least 0.1) there.
   bool first = true;
-  for (const TunableInput& f : finals) {
-    if (!first && out.metrics.objective >= search.best - std::max(0.1, 0.01 * std::fabs(search.best)))
-      break;
-    PlanSchedule s = finalize_schedule(ctx, problem.project(f), o.final_step_hours, o.output_step_hours);
+  auto lost_in_final_pass = [&] {
+    return out.metrics.objective < search.best - std::max(0.1, 0.01 * std::fabs(search.best));
+  };
+  auto finalize = [&](const TunableInput& f) {
+    PlanSchedule s = finalize_schedule(ctx, f, o.final_step_hours, o.output_step_hours);
     PlanMetrics m = evaluate_schedule(p, s, o.final_step_hours, o.output_step_hours);
     if (first || m.objective > out.metrics.objective) {
       out.schedule = std::move(s);
       out.metrics = m;
     }
     first = false;
+  };
+  for (const TunableInput& f : finals) {
+    if (!first && o.method != PlanMethod::kThorough && !lost_in_final_pass()) break;
+    finalize(problem.project(f));
+  }
+  // A plan optimized at the coarse step can hold an onset at a shift's end with D_v just above
+  // 2.46 there, which the final step puts just below: the worker must then stay awake for hours.
+  // If the final pass lost that much, the model's own sleep (at the final step, habitual light) is
+  // tried as well.
+  if (o.method == PlanMethod::kThorough || lost_in_final_pass()) {
+    const PlanSchedule own = spontaneous_schedule(p, o.final_step_hours);
+    std::vector<Interval> sleep;
+    for (const PlannedEpisode& e : own.episodes) sleep.push_back({e.onset, e.wake});
+    TunableInput in{{}, intended_from_intervals(p, sleep)};
+    for (double lux : own.lux) in.drive.push_back(TunableScheduleRun::drive_from_lux(lux, ctx.model));
+    if (!p.naps) in.episodes = drop_naps(p, in.episodes);
+    finalize(in);
   }
   out.seconds = std::chrono::duration<double>(Clock::now() - search.started).count();
   return out;
+}
+
+double evaluation_seconds(const PlanProblem& p, const PlanOptimizerOptions& o, int repetitions) {
+  PlanContext ctx(p);
+  Problem problem(ctx, o);
+  TunableInput in = make_starts(ctx, o)[0].input;
+  std::vector<double> z = problem.pack(in), grad(z.size());
+  std::vector<double> seconds;
+  for (int r = 0; r < std::max(1, repetitions); ++r) {
+    const Clock::time_point t0 = Clock::now();
+    problem.value_and_gradient(z.data(), grad.data(), in);
+    seconds.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  std::nth_element(seconds.begin(), seconds.begin() + seconds.size() / 2, seconds.end());
+  return seconds[seconds.size() / 2];
 }
 
 }  // namespace vigil

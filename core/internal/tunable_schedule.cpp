@@ -221,10 +221,10 @@ class TunableScheduleRun::Walker {
     if (beta_ == 0) {
       const FreeGap& g = r_.gaps_[gap_];
       const bool at_shift_end = g.after_shift && std::fabs(t - g.start) <= kSameTime;
-      if (Dv <= lv_.wake_threshold) return;  // no sleep could end inside its wake window
+      // Above 3.43 at a shift's end the worker cannot stay awake: the sleep starts there.
+      const SwitchCause too_tired = at_shift_end ? SwitchCause::kShiftEnd : SwitchCause::kComfortLimit;
       if (pending_ >= 0 && in_.episodes[pending_].onset <= t + kSameTime) {
-        if (at_shift_end) return onset(t, SwitchCause::kShiftEnd, at);
-        if (Dv >= lv_.sleep_onset_max) return onset(t, SwitchCause::kComfortLimit, at);
+        if (Dv >= lv_.sleep_onset_max) return onset(t, too_tired, at);
         if (Dv >= lv_.sleep_threshold) {
           const bool on_time = std::fabs(in_.episodes[pending_].onset - t) <= kSameTime;
           return onset(t, on_time ? SwitchCause::kScheduled : SwitchCause::kComfortLimit,
@@ -233,10 +233,9 @@ class TunableScheduleRun::Walker {
         armed_ = true;
         return;
       }
-      if (Dv >= lv_.sleep_onset_max && pending_ >= 0)
-        return onset(t, at_shift_end ? SwitchCause::kShiftEnd : SwitchCause::kComfortLimit, at);
+      if (Dv >= lv_.sleep_onset_max && pending_ >= 0) return onset(t, too_tired, at);
       if (Dv >= lv_.sleep_onset_max && (at_shift_end ? in_.forced_sleep : forced_sleep_allowed(t)))
-        return onset(t, at_shift_end ? SwitchCause::kShiftEnd : SwitchCause::kComfortLimit, at);
+        return onset(t, too_tired, at);
     } else {
       if (Dv <= lv_.wake_threshold) return wake(t, SwitchCause::kComfortLimit, at);
       if (episode_ >= 0 && in_.episodes[episode_].wake <= t + kSameTime) {

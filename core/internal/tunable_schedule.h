@@ -7,14 +7,14 @@
 // way the paper's projection onto Omega_t does, so that every run is feasible:
 //   - an onset happens at the requested time if D_v is then in [2.46, 3.43]; if D_v is still below
 //     2.46 it waits until D_v reaches 2.46; if D_v reaches 3.43 before the requested time it
-//     happens then (the comfort limit H+_max: no excessive sleep deprivation). At the end of a
-//     shift an onset requested no later than that end happens at once (exempt, issue 3 item 8).
+//     happens then (the comfort limit H+_max: no excessive sleep deprivation). The end of a
+//     shift is no exception: below 2.46 the model's sleep branch cannot be entered, so the worker
+//     stays awake until D_v reaches 2.46; only above 3.43 is the sleep forced there (kShiftEnd).
 //   - a wake happens at the requested time if D_v is then in [1.45, 2.11]; if D_v is still above
 //     2.11 it waits until D_v falls to 2.11; if D_v falls to 1.45 first it happens then (H-). The
 //     start of a shift and the end of the window wake the worker regardless.
 //   - awake in free time with no intended episode left, the worker falls asleep when D_v reaches
 //     3.43 and wakes at 1.45 (or at the next shift), unless TunableInput::forced_sleep is off.
-//   - a sleep never starts with D_v at or below 1.45 (no wake could then lie in its window).
 // Event times (D_v reaching a level inside a step) are located as roots of the RK4 partial-step
 // map, so they are smooth functions of the inputs and the adjoint treats them exactly (implicit
 // function theorem). The objective is piecewise smooth: where a requested time is overridden by a

@@ -1,8 +1,9 @@
 // The paper's optimization scenarios (issue 3, items 7 and 8): the default optimizer must reach at
 // least the paper's figure, or, where it does not yet (see each case), at least what it reached
 // when these tests were written minus a small tolerance, so that a regression fails. Every plan
-// must satisfy its constraints, checked here independently of the optimizer's own bookkeeping:
-// the sleep drive D_v at each switch is recomputed from a `vigil simulate`-style run of the plan.
+// must satisfy its constraints, checked independently of the optimizer's own bookkeeping by the
+// shared plan checks (tests/support/plan_checks.h): the sleep drive D_v at each switch is
+// recomputed from a `vigil simulate`-style run of the plan.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -15,100 +16,15 @@
 #include "core/internal/trace_builder.h"
 #include "core/internal/tunable_schedule.h"
 #include "paper/scenarios.h"
+#include "tests/support/plan_checks.h"
 
 using namespace vigil;
+using vigil::test::check_constraints;
+using vigil::test::describe;
 
 namespace {
 
 constexpr double kTol = 1e-6;
-constexpr double kOnsetMin = 2.46, kOnsetMax = 3.43;  // comfort window of a sleep onset [mV]
-constexpr double kWakeMin = 1.45, kWakeMax = 2.11;    // comfort window of a wake [mV]
-
-bool comfort_bound(SwitchCause c) { return c == SwitchCause::kScheduled || c == SwitchCause::kComfortLimit; }
-
-std::string describe(const PlannedEpisode& e) {
-  std::ostringstream s;
-  s << "episode " << e.onset << " -> " << e.wake << " (causes " << int(e.onset_cause) << "/"
-    << int(e.wake_cause) << ", drives " << e.onset_drive << "/" << e.wake_drive << ")";
-  return s.str();
-}
-
-// D_v of the explicit-sleep simulation of `schedule` at time t (a knot of that run: every episode
-// bound is one).
-struct DriveProbe {
-  SimulationResult r;
-  params::PhillipsRobinson pr;
-  DriveProbe(const PlanProblem& p, const PlanSchedule& schedule) {
-    SimulationOptions o;
-    o.keep_dense = true;
-    r = simulate(ModelKind::kHybridPr, schedule_scenario(p, schedule), o);
-  }
-  double at(double t) const {
-    auto it = std::lower_bound(r.dense.begin(), r.dense.end(), t - 1e-9,
-                               [](const DenseSample& d, double v) { return d.t < v; });
-    if (it == r.dense.end()) --it;
-    return sleep_drive(it->H, it->x, it->xc, pr);
-  }
-};
-
-// Issue 3, item 8: no sleep in a shift, light within its bounds, every switch inside its comfort
-// window unless it is forced by a shift or the window (and then it really is at that shift or
-// window bound).
-void check_constraints(const PlanProblem& p, const PlanSchedule& s) {
-  REQUIRE(s.lux.size() == p.light.size());
-  for (size_t i = 0; i < p.light.size(); ++i) {
-    INFO("light cell " << i << " [" << p.light[i].start << ", " << p.light[i].end << ")");
-    CHECK(s.lux[i] >= p.light[i].min_lux - kTol);
-    CHECK(s.lux[i] <= p.light[i].max_lux + kTol);
-  }
-  const DriveProbe probe(p, s);
-  REQUIRE(probe.r.status == SimulationStatus::kOk);
-  double previous_wake = -1.0;
-  for (const PlannedEpisode& e : s.episodes) {
-    INFO(describe(e));
-    CHECK(e.onset >= -kTol);
-    CHECK(e.wake <= p.duration_hours + kTol);
-    CHECK(e.wake > e.onset);
-    CHECK(e.onset >= previous_wake - kTol);  // sorted, disjoint
-    previous_wake = e.wake;
-    for (const Interval& shift : p.shifts) {
-      INFO("shift " << shift.start << " -> " << shift.end);
-      CHECK(std::min(e.wake, shift.end) - std::max(e.onset, shift.start) <= kTol);
-    }
-    // The exemptions are truthful: a forced switch lies on the bound that forced it.
-    auto at_shift_end = [&](double t) {
-      return std::any_of(p.shifts.begin(), p.shifts.end(), [&](const Interval& i) { return std::fabs(i.end - t) <= kTol; });
-    };
-    auto at_shift_start = [&](double t) {
-      return std::any_of(p.shifts.begin(), p.shifts.end(), [&](const Interval& i) { return std::fabs(i.start - t) <= kTol; });
-    };
-    if (e.onset_cause == SwitchCause::kShiftEnd) CHECK(at_shift_end(e.onset));
-    if (e.onset_cause == SwitchCause::kWindowStart) CHECK(e.onset <= kTol);
-    if (e.wake_cause == SwitchCause::kShiftStart) CHECK(at_shift_start(e.wake));
-    if (e.wake_cause == SwitchCause::kWindowEnd) CHECK(e.wake >= p.duration_hours - kTol);
-    CHECK((e.onset_cause == SwitchCause::kScheduled || e.onset_cause == SwitchCause::kComfortLimit ||
-           e.onset_cause == SwitchCause::kShiftEnd || e.onset_cause == SwitchCause::kWindowStart));
-    CHECK((e.wake_cause == SwitchCause::kScheduled || e.wake_cause == SwitchCause::kComfortLimit ||
-           e.wake_cause == SwitchCause::kShiftStart || e.wake_cause == SwitchCause::kWindowEnd));
-    if (comfort_bound(e.onset_cause)) {
-      CHECK(e.onset_drive >= kOnsetMin - kTol);
-      CHECK(e.onset_drive <= kOnsetMax + kTol);
-      // The reported drive is the one `vigil simulate` gives for the plan.
-      const double d = probe.at(e.onset);
-      CHECK(d == Approx(e.onset_drive).margin(1e-4));
-      CHECK(d >= kOnsetMin - 1e-4);
-      CHECK(d <= kOnsetMax + 1e-4);
-    }
-    if (comfort_bound(e.wake_cause)) {
-      CHECK(e.wake_drive >= kWakeMin - kTol);
-      CHECK(e.wake_drive <= kWakeMax + kTol);
-      const double d = probe.at(e.wake);
-      CHECK(d == Approx(e.wake_drive).margin(1e-4));
-      CHECK(d >= kWakeMin - 1e-4);
-      CHECK(d <= kWakeMax + 1e-4);
-    }
-  }
-}
 
 PlanOutcome plan(const PlanProblem& p, PlanMethod method = PlanMethod::kDefault) {
   PlanOptimizerOptions o;

@@ -1,0 +1,78 @@
+// The default optimizer against the thorough search as its oracle: on every roster family
+// (paper/roster_families.h: evening shifts, rotating day/evening/night blocks, split shifts,
+// 12-hour shifts), on rosters of the paper's random study and on the paper's scenarios, both plans
+// satisfy the shared plan checks (tests/support/plan_checks.h), thorough is never below the
+// default, and the default's gain over the spontaneous baseline is within 2% of thorough's.
+// A few seeded rosters per family keep the suite's cost bounded (thorough costs tens of default
+// plans); the tag [oracle] selects them all.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "core/plan_optimizer.h"
+#include "paper/roster_families.h"
+#include "paper/scenarios.h"
+#include "tests/support/plan_checks.h"
+
+using namespace vigil;
+
+namespace {
+
+// The default's gain may fall short of thorough's by this fraction of thorough's gain.
+constexpr double kGainTolerance = 0.02;
+
+void compare_with_oracle(const PlanProblem& p) {
+  PlanOptimizerOptions o;
+  const PlanOutcome def = optimize_plan(p, o);
+  o.method = PlanMethod::kThorough;
+  const PlanOutcome thorough = optimize_plan(p, o);
+  const double spontaneous = evaluate_schedule(p, spontaneous_schedule(p)).objective;
+  const double gain_default = def.metrics.objective - spontaneous;
+  const double gain_thorough = thorough.metrics.objective - spontaneous;
+  INFO("spontaneous " << spontaneous << "; default " << def.metrics.objective << " (gain "
+                      << gain_default << ", " << def.seconds << " s); thorough "
+                      << thorough.metrics.objective << " (gain " << gain_thorough << ", "
+                      << thorough.seconds << " s, " << thorough.structure << ")");
+  {
+    INFO("default plan");
+    test::check_constraints(p, def.schedule);
+  }
+  {
+    INFO("thorough plan");
+    test::check_constraints(p, thorough.schedule);
+  }
+  CHECK(thorough.termination != PlanTermination::kCancelled);
+  CHECK(thorough.metrics.objective >= def.metrics.objective);
+  CHECK(gain_thorough - gain_default <= kGainTolerance * std::fabs(gain_thorough));
+}
+
+}  // namespace
+
+TEST_CASE("oracle: roster families, default within 2% of thorough", "[optimizer][oracle][families]") {
+  for (paper::RosterFamily f : paper::kRosterFamilies) {
+    std::mt19937 rng(paper::kRosterFamilySeed);
+    for (int i = 0; i < paper::kRosterFamilySamples; ++i) {
+      const PlanProblem p = paper::roster_family_roster(f, rng);
+      INFO(paper::roster_family_name(f) << " roster " << i << ", naps " << p.naps << ", first shift "
+                                        << p.shifts.front().start << "-" << p.shifts.front().end);
+      compare_with_oracle(p);
+    }
+  }
+}
+
+TEST_CASE("oracle: the paper's scenarios and random study, default within 2% of thorough",
+          "[optimizer][oracle][scenario]") {
+  SECTION("three nights with naps") { compare_with_oracle(paper::three_nights(true)); }
+  SECTION("three nights without naps") { compare_with_oracle(paper::three_nights(false)); }
+  SECTION("cumulative, no shifts") { compare_with_oracle(paper::cumulative_entrained()); }
+  SECTION("cumulative, three nights") { compare_with_oracle(paper::cumulative_nights()); }
+  SECTION("random study") {
+    std::mt19937 rng(paper::kRandomStudySeed);
+    for (int i = 0; i < 2; ++i) {
+      INFO("random roster " << i);
+      compare_with_oracle(paper::random_roster(rng));
+    }
+  }
+}
