@@ -354,7 +354,7 @@ std::vector<TunableInput> successive_halving(Problem& problem, Search& search,
 
 // The default's last pass (see optimize_plan): per free gap, one structure (no intended sleep)
 // with a short local search.
-constexpr int kLatestSleepBudget = 20;
+constexpr int kLatestSleepBudget = 40;
 const std::vector<std::vector<IntendedEpisode>> kNoIntendedSleep = {{}};
 
 // --- the thorough method: the default's search, then every sleep structure of each free gap in

@@ -12,6 +12,7 @@
 #include "core/plan_optimizer.h"
 #include "core/simulation.h"
 #include "core/internal/trace_builder.h"
+#include "tests/support/plan_checks.h"
 
 using namespace vigil;
 
@@ -298,6 +299,7 @@ TEST_CASE("cns schedule: asleep at the window's start, and random three-shift ro
     const PlanSchedule s = cns_schedule(p);
     const Run run(p, s);
     check_rules(p, s, run);
+    test::check_onsets(p, s);  // no onset below 2.46 (CNS wakes follow their own rule)
     const PlanMetrics m = evaluate_schedule(p, s);
     CHECK(m.nwti_hours > 0.0);
     CHECK(m.nwti_hours < p.duration_hours);

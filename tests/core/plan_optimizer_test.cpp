@@ -56,9 +56,11 @@ TEST_CASE("optimizer: random rosters give feasible plans at least as good as spo
     const PlanMetrics spont = evaluate_schedule(p, spontaneous_schedule(p));
     CHECK(out.metrics.objective >= spont.objective - 1e-6);
     // The baselines obey the roster too (their comfort windows are not the optimizer's).
-    for (const PlanSchedule& b : {spontaneous_schedule(p), periodic_guess_schedule(p)})
+    for (const PlanSchedule& b : {spontaneous_schedule(p), periodic_guess_schedule(p)}) {
       for (const PlannedEpisode& e : b.episodes)
         for (const Interval& sh : p.shifts) CHECK((e.wake <= sh.start || e.onset >= sh.end));
+      vigil::test::check_onsets(p, b);  // and the onset rule
+    }
   }
 }
 

@@ -55,6 +55,51 @@ inline std::string describe(const PlannedEpisode& e) {
 // with the recomputed ones: plans read back from JSON carry them rounded, or not at all.
 enum class ReportedDrives { kExact, kRounded, kAbsent };
 
+// D_v of the explicit-sleep simulation of a schedule, read at its knots (every switch is one).
+class SimulatedDrive {
+ public:
+  SimulatedDrive(const PlanProblem& p, const PlanSchedule& s) {
+    SimulationOptions o;
+    o.keep_dense = true;
+    r_ = simulate(ModelKind::kHybridPr, schedule_scenario(p, s), o);
+    REQUIRE(r_.status == SimulationStatus::kOk);
+  }
+  double at(double t) const {
+    const auto it = std::lower_bound(r_.dense.begin(), r_.dense.end(), t - 1e-9,
+                                     [](const DenseSample& d, double v) { return d.t < v; });
+    if (it == r_.dense.end() || std::fabs(it->t - t) > 1e-9) {
+      FAIL("no knot at " << t);
+      return 0.0;
+    }
+    return sleep_drive(it->H, it->x, it->xc, pr_);
+  }
+
+ private:
+  SimulationResult r_;
+  params::PhillipsRobinson pr_;
+};
+
+// The onset rule for one episode with its recomputed onset drive `on`: D_v in [2.46, 3.43], or
+// above 3.43 at a shift's end (forced), or the asleep start of the window; never below 2.46.
+inline void check_onset(const PlanProblem& p, const PlannedEpisode& e, double on) {
+  INFO("recomputed onset drive " << on);
+  const bool forced = e.onset_cause == SwitchCause::kShiftEnd && is_shift_end(p, e.onset) && on > kOnsetMax;
+  CHECK(on >= kOnsetMin - kDriveTolerance);
+  if (!forced) CHECK(on <= kOnsetMax + kDriveTolerance);
+  if (e.onset_cause == SwitchCause::kShiftEnd) CHECK(is_shift_end(p, e.onset));
+}
+
+// Only the onset rule, for schedules that are not plans (the CNS baseline, whose wakes follow
+// their own definition).
+inline void check_onsets(const PlanProblem& p, const PlanSchedule& s) {
+  const SimulatedDrive drive(p, s);
+  for (const PlannedEpisode& e : s.episodes) {
+    INFO(describe(e));
+    if (e.onset_cause == SwitchCause::kWindowStart) CHECK(e.onset == 0.0);
+    else check_onset(p, e, drive.at(e.onset));
+  }
+}
+
 // Checks a schedule against its constraints with D_v recomputed independently: the schedule is
 // simulated the way `vigil simulate` runs it and D_v read at every switch (a knot of that run).
 inline void check_constraints(const PlanProblem& p, const PlanSchedule& s,
@@ -66,20 +111,8 @@ inline void check_constraints(const PlanProblem& p, const PlanSchedule& s,
     CHECK(s.lux[i] >= p.light[i].min_lux);
     CHECK(s.lux[i] <= p.light[i].max_lux);
   }
-  SimulationOptions o;
-  o.keep_dense = true;
-  const SimulationResult r = simulate(ModelKind::kHybridPr, schedule_scenario(p, s), o);
-  REQUIRE(r.status == SimulationStatus::kOk);
-  params::PhillipsRobinson pr;
-  auto drive_at = [&](double t) {
-    const auto it = std::lower_bound(r.dense.begin(), r.dense.end(), t - 1e-9,
-                                     [](const DenseSample& d, double v) { return d.t < v; });
-    if (it == r.dense.end() || std::fabs(it->t - t) > 1e-9) {
-      FAIL("no knot at " << t);
-      return 0.0;
-    }
-    return sleep_drive(it->H, it->x, it->xc, pr);
-  };
+  const SimulatedDrive drive(p, s);
+  auto drive_at = [&](double t) { return drive.at(t); };
   auto check_reported = [&](double reported_drive, double recomputed) {
     if (reported == ReportedDrives::kExact) CHECK(reported_drive == Approx(recomputed).margin(1e-9));
     if (reported == ReportedDrives::kRounded) CHECK(reported_drive == Approx(recomputed).margin(1e-6));
@@ -104,15 +137,10 @@ inline void check_constraints(const PlanProblem& p, const PlanSchedule& s,
       CHECK(e.onset == 0.0);
     } else {
       const double on = drive_at(e.onset);
-      INFO("recomputed onset drive " << on);
       check_reported(e.onset_drive, on);
-      const bool forced = e.onset_cause == SwitchCause::kShiftEnd && is_shift_end(p, e.onset) &&
-                          on > kOnsetMax;
-      CHECK(on >= kOnsetMin - kDriveTolerance);  // never below the upper fold, forced or not
-      if (!forced) CHECK(on <= kOnsetMax + kDriveTolerance);
+      check_onset(p, e, on);
       CHECK((e.onset_cause == SwitchCause::kScheduled || e.onset_cause == SwitchCause::kComfortLimit ||
              e.onset_cause == SwitchCause::kShiftEnd));
-      if (e.onset_cause == SwitchCause::kShiftEnd) CHECK(is_shift_end(p, e.onset));
     }
 
     const bool at_window_end = e.wake >= p.duration_hours - kTimeTolerance;
