@@ -16,8 +16,10 @@ namespace vigil {
 enum class PlanMethod {
   // Multi-start bound-constrained MMA (NLopt's method of moving asymptotes) with projection of
   // the switching times onto their comfort windows between rounds, over several sleep structures
-  // (periodic guess, spontaneous sleep, each with and without pre-shift naps) from the habitual
-  // light, pruned by successive halving.
+  // (periodic guess, spontaneous sleep, each with and without pre-shift naps, and the latest
+  // sleep: onsets only where D_v reaches 3.43) from the habitual light, pruned by successive
+  // halving; then, free gap by free gap, a short local search with that gap's sleep replaced by
+  // the latest sleep.
   kDefault,
   // The paper's projected gradient descent from its "initial guess based on periodic solution",
   // with the step chosen by a line search over eta in {0} U {10^k : k = -10, -9.8, ..., 2} as in

@@ -288,6 +288,21 @@ void print_optimization(std::ostream& out) {
                   versus(nm, kRandomNwtiChangeMeanPercent)});
   const double random_seconds = seconds_since(t_random);
 
+  // The onset rule: no planned sleep starts below D_v = 2.46, where the model cannot fall asleep
+  // (not even at a shift's end); above 3.43 only at a shift's end, where it is forced.
+  double lowest_onset = INFINITY;
+  int outside_window = 0;
+  for (const auto* o : {&naps_def, &naps_gd, &nonaps_def, &nonaps_gd, &ent_def, &ent_gd, &cn_def, &cn_gd})
+    for (const PlannedEpisode& e : o->schedule.episodes) {
+      if (e.onset_cause == SwitchCause::kWindowStart) continue;
+      lowest_onset = std::min(lowest_onset, e.onset_drive);
+      if (e.onset_drive > 3.43 && e.onset_cause != SwitchCause::kShiftEnd) ++outside_window;
+    }
+  rows.push_back({"plans above: lowest D_v at a sleep onset [mV]", ">= 2.46", num(lowest_onset, 4),
+                  lowest_onset >= 2.46 - 1e-6 ? "within the onset rule" : "BELOW the upper fold"});
+  rows.push_back({"plans above: onsets above 3.43 not forced by a shift's end", "0",
+                  std::to_string(outside_window), outside_window == 0 ? "within the onset rule" : "VIOLATES the rule"});
+
   out << "\nOptimization (issue 3): the paper's scenarios; 'default' is vigil's optimizer, "
          "'gradient_descent' the paper's method re-implemented (higher is better):\n";
   print(out, rows);
