@@ -80,9 +80,15 @@ class Problem {
 
   // The effective episodes of `in` become the requested ones (the projection onto the comfort
   // windows); intended episodes that did not happen are dropped, forced ones are adopted.
-  TunableInput project(const TunableInput& in) {
+  // The episodes that happen when `in` is run (with their causes and drives).
+  std::vector<PlannedEpisode> effective(const TunableInput& in) {
     std::vector<PlannedEpisode> eff;
     run_.forward(in, &eff, false);
+    return eff;
+  }
+
+  TunableInput project(const TunableInput& in) {
+    const std::vector<PlannedEpisode> eff = effective(in);
     TunableInput out;
     out.drive = in.drive;
     for (const PlannedEpisode& e : eff) {
@@ -435,14 +441,14 @@ void try_start(Problem& problem, Search& search, const TunableInput& in, int bud
 
 // Improves `best` free gap by free gap: a local search of `budget` evaluations from `best` with the
 // gap's episodes replaced by each of structures(gap), kept when it improves (and then the base of
-// the next gap's trials).
+// the next gap's trials). structures(gap, base) may depend on the plan reached so far.
 template <class Structures>
 TunableInput gap_by_gap(Problem& problem, Search& search, TunableInput best, double* best_J,
                         int budget, const Structures& structures) {
   const size_t gaps = free_gaps(problem.context().problem).size();
   for (size_t g = 0; g < gaps; ++g) {
     const TunableInput base = best;
-    for (const std::vector<IntendedEpisode>& st : structures(static_cast<int>(g)))
+    for (const std::vector<IntendedEpisode>& st : structures(static_cast<int>(g), base))
       try_start(problem, search, with_gap_structure(base, static_cast<int>(g), st), budget, &best, best_J);
   }
   return best;
@@ -456,7 +462,7 @@ std::vector<TunableInput> thorough_search(Problem& problem, Search& search, Tuna
   double best_J = search.best;
   std::vector<TunableInput> candidates = {best};
   best = gap_by_gap(problem, search, best, &best_J, kThoroughLocalBudget,
-                    [&](int g) { return gap_structures(gaps[g], g, p.naps); });
+                    [&](int g, const TunableInput&) { return gap_structures(gaps[g], g, p.naps); });
   candidates.push_back(best);
   std::mt19937 rng(kThoroughSeed);
   std::bernoulli_distribution bright(0.5);
@@ -500,8 +506,20 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
       // the local search does not go by itself (at an onset held at 2.46 its gradient is one-sided).
       const double before = search.best;
       double best_J = before;
+      // Gaps whose every sleep already starts at D_v >= 3.43 (after a night shift, say) hold
+      // the latest sleep already and are skipped.
+      const std::vector<FreeGap> gaps = free_gaps(p);
+      auto latest_unless_there = [&](int g, const TunableInput& base) {
+        bool any = false, all_latest = true;
+        for (const PlannedEpisode& e : problem.effective(base)) {
+          if (e.onset < gaps[g].start - 1e-9 || e.onset >= gaps[g].end) continue;
+          any = true;
+          all_latest = all_latest && e.onset_drive >= ctx.model.levels.sleep_onset_max - 1e-9;
+        }
+        return any && all_latest ? std::vector<std::vector<IntendedEpisode>>{} : kNoIntendedSleep;
+      };
       const TunableInput polished = gap_by_gap(problem, search, search.best_input, &best_J,
-                                               kLatestSleepBudget, [](int) { return kNoIntendedSleep; });
+                                               kLatestSleepBudget, latest_unless_there);
       if (best_J > before) {
         final_inputs.push_back(polished);
         best_name += " + latest sleep";
