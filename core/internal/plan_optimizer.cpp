@@ -534,7 +534,10 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
       for (const TunableInput& c : thorough_search(problem, search, search.best_input))
         final_inputs.push_back(c);
       if (search.best > before) best_name = "structure search";
-      out.starts += static_cast<int>(free_gaps(p).size()) + kThoroughRandomStarts;
+      const std::vector<FreeGap> gaps = free_gaps(p);
+      for (size_t g = 0; g < gaps.size(); ++g)
+        out.starts += static_cast<int>(gap_structures(gaps[g], static_cast<int>(g), p.naps).size());
+      out.starts += kThoroughRandomStarts;
     }
   }
   if (search.cancelled && o.skip_final_pass_when_cancelled) {

@@ -260,7 +260,7 @@ PlanSchedule schedule_from_json(const api::PlanRequest& request, const PlanProbl
 
 TEST_CASE("plan properties: random rosters give finite, feasible plans no worse than spontaneous sleep",
           "[property]") {
-  // About 0.1 s of CPU a roster in Release.
+  // About 0.2 s of CPU a roster in Release.
   constexpr std::uint32_t kSeeds = 150;
   int nap_plans = 0, limited_plans = 0, nap_baselines = 0;
   for (std::uint32_t seed = 1; seed <= kSeeds; ++seed) {
