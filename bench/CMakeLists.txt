@@ -5,7 +5,7 @@ target_link_libraries(vigil_bench PRIVATE vigil_core)
 add_executable(vigil_optimizer_bench bench_optimizer.cpp)
 target_link_libraries(vigil_optimizer_bench PRIVATE vigil_core)
 
-# The HTTP service against the same work in-process (issue 4, item 7): plans/s over HTTP vs
+# The HTTP service against the same work in-process: plans/s over HTTP vs
 # api::run_optimization on as many threads, GET /v1/plans/{id} latency while saturated,
 # simulations/s (own Boost.Beast client, and wrk with bench/wrk/post_json.lua when installed).
 # Starts the real `vigil serve`. Not a CTest test except its seconds-long smoke mode, which checks

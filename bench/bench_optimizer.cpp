@@ -1,4 +1,4 @@
-// Cost of the optimizer (issue 3, item 9), on the paper's scenarios (paper/scenarios.h):
+// Cost of the optimizer, on the paper's scenarios (paper/scenarios.h):
 //   (a) time to reach the paper-GD's final objective: the default method against `gradient_descent`
 //       on the three-night scenarios, with and without naps (target: >= 10x faster);
 //   (b) median wall time of one three-night plan on one core (target: <= 50 ms);

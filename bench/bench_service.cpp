@@ -1,4 +1,4 @@
-// Cost of the HTTP service (issue 4, item 7), against the same work done in-process:
+// Cost of the HTTP service, against the same work done in-process:
 //   (1) end-to-end throughput of three-night single-worker plans (the paper's scenario with naps,
 //       examples/optimize-three-nights.json) posted over HTTP at saturation -- POST /v1/plans, long-poll
 //       GET /v1/plans/{id}?wait=30 until finished, GET /v1/plans/{id}/result -- against the same plan

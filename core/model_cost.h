@@ -1,5 +1,4 @@
-// What one horizon costs each model, entrainment excluded: used by `vigil reproduce` (the paper's
-// model-comparison table) and by bench/ (the figures in the README).
+// What one horizon costs each model, entrainment excluded (the paper's model-comparison table).
 #pragma once
 
 #include "core/simulation.h"

@@ -35,7 +35,7 @@ struct ThreeProcess {
   // Sleep inertia at awakening. The paper's dW/dt = -(1-beta) W / tau_W keeps W constant while
   // asleep and gives no reset, so W would decay to 0 for ever; vigil resets W to this level at
   // every awakening (Achermann's process W starts at a fixed level on waking). Not in the paper:
-  // an assumption, stated in the README.
+  // an assumption.
   double W_at_wake = 0.25;   // dimensionless
 };
 

@@ -42,12 +42,13 @@ struct PlanProgress {
 struct PlanOptimizerOptions {
   PlanMethod method = PlanMethod::kDefault;
   // RK4 step used while optimizing [h]. The returned plan is re-evaluated, and its comfort
-  // constraints enforced, at `final_step_hours`, the step `vigil simulate` uses; the optimum moves
+  // constraints enforced, at `final_step_hours`, the step a simulation of the plan uses
+  // (`simulate`, core/simulation.h); the optimum moves
   // by about 1e-5 relative between the two.
   double optimization_step_hours = 0.25;
   double final_step_hours = 1.0 / 60.0;
   // Spacing of the trace samples the plan will be rendered with [h]: the final pass uses the same
-  // knots as `vigil simulate` with that sampling, so that re-simulating the plan reproduces it.
+  // knots as `simulate` with that sampling, so that re-simulating the plan reproduces it.
   double output_step_hours = 1.0 / 6.0;
   // Budget: iterations of one local run (an MMA evaluation, or a gradient-descent step with its
   // line search) and the total over all starts.
@@ -91,7 +92,7 @@ PlanOutcome optimize_plan(const PlanProblem& problem, const PlanOptimizerOptions
 double evaluation_seconds(const PlanProblem& problem, const PlanOptimizerOptions& options = {},
                           int repetitions = 21);
 
-// The baselines of every plan (issue 3, item 5), each with the habitual light and forced wake
+// The baselines every plan is compared with, each with the habitual light and forced wake
 // during shifts:
 //   spontaneous:    the hybrid model's own sleep (onset at H+, wake at H-);
 //   periodic_guess: the paper's initial guess based on the periodic solution (its sleep episodes,
@@ -102,12 +103,13 @@ PlanSchedule spontaneous_schedule(const PlanProblem& problem, double step_hours 
 PlanSchedule periodic_guess_schedule(const PlanProblem& problem, double step_hours = 1.0 / 60.0);
 PlanSchedule cns_schedule(const PlanProblem& problem, double step_hours = 1.0 / 60.0);
 
-// The metrics of a schedule, simulated at `step_hours` exactly as `vigil simulate` would run it
+// The metrics of a schedule, simulated at `step_hours` exactly as `simulate` runs
+// schedule_scenario()
 // (explicit sleep, light overrides per cell, start entrained to the habitual light).
 PlanMetrics evaluate_schedule(const PlanProblem& problem, const PlanSchedule& schedule,
                               double step_hours = 1.0 / 60.0, double output_step_hours = 1.0 / 6.0);
 
-// The Scenario that `vigil simulate` runs for a schedule: the same start, light and sleep.
+// The Scenario of a schedule for `simulate`: the same start, light and sleep.
 Scenario schedule_scenario(const PlanProblem& problem, const PlanSchedule& schedule);
 
 }  // namespace vigil

@@ -1,4 +1,4 @@
-# The libFuzzer harness (issue 7), built in the asan preset's tree (build-asan): `cmake --preset
+# The libFuzzer harness, built in the asan preset's tree (build-asan): `cmake --preset
 # asan && cmake --build --preset fuzz`, then scripts/fuzz for a long run. The harness and api/ carry
 # libFuzzer's coverage instrumentation (CMakeLists.txt, VIGIL_FUZZ); everything has ASan and UBSan;
 # only the harness links libFuzzer itself.

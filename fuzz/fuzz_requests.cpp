@@ -1,4 +1,4 @@
-// libFuzzer harness over what vigil does with a request body before any model runs (issue 7): the
+// libFuzzer harness over what vigil does with a request body before any model runs: the
 // JSON text parser, the simulation request's validation, the plan request's validation
 // (prepare_optimization), and the text/csv roster parser with the plan validation of the request
 // it writes, including the mapping of that validation's errors back into the CSV.

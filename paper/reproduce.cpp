@@ -84,7 +84,7 @@ EntrainedTimes entrained_times(ModelKind model, double hours, double step_h = 1.
   return e;
 }
 
-// --- Optimization (issue 3) ---
+// --- Optimization ---
 
 // "at least the paper" when ours is not below the paper's figure (higher is better), with the
 // difference; the comparison is made on the printed digits of the paper's figure.
@@ -303,10 +303,10 @@ void print_optimization(std::ostream& out) {
   rows.push_back({"plans above: onsets above 3.43 not forced by a shift's end", "0",
                   std::to_string(outside_window), outside_window == 0 ? "within the onset rule" : "VIOLATES the rule"});
 
-  out << "\nOptimization (issue 3): the paper's scenarios; 'default' is vigil's optimizer, "
+  out << "\nOptimization: the paper's scenarios; 'default' is vigil's optimizer, "
          "'gradient_descent' the paper's method re-implemented (higher is better):\n";
   print(out, rows);
-  out << "\nThe paper's optima are local. Independent search on the same model (issue 3; 5-min light, "
+  out << "\nThe paper's optima are local. Independent search on the same model (5-min light, "
          "many starts, split sleep):\n";
   char buf[256];
   std::snprintf(buf, sizeof buf,

@@ -13,7 +13,7 @@
 
 namespace vigil::paper {
 
-// Figures printed in the paper (and, for reference, the independent search quoted in issue 3).
+// Figures printed in the paper (and, for reference, an independent search on the same model).
 inline constexpr double kNightsNapsMeanOnShift = -1.368;
 inline constexpr double kNightsNoNapsMeanOnShift = -1.4533;
 inline constexpr double kNapHours[3] = {0.7, 2.35, 2.3};
@@ -29,7 +29,7 @@ inline constexpr int kRandomNwtiLongerCount = 42;
 inline constexpr int kRandomRosters = 50;
 inline constexpr double kRandomNwtiChangeMeanPercent = 1.24;
 inline constexpr double kRandomNwtiChangeSdPercent = 1.61;
-// Independent search on the same model (issue 3, item 7): 5-min light grid, many starts,
+// Independent search on the same model: 5-min light grid, many starts,
 // split-sleep structures allowed.
 inline constexpr double kIndependentNaps = -1.02;
 inline constexpr double kIndependentNoNaps = -1.437;

@@ -42,7 +42,7 @@ set_tests_properties(openapi_lint PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # RUN_SERIAL: its build compiles vigil again and would slow the timing-sensitive tests beside it.
 add_test(NAME container COMMAND ${CMAKE_SOURCE_DIR}/scripts/container-test)
 set_tests_properties(container PROPERTIES LABELS container SKIP_RETURN_CODE 77 TIMEOUT 3600 RUN_SERIAL TRUE)
-# Reliability (issue 7): hostile input against the real server (label hostile), and the short load
+# Reliability: hostile input against the real server (label hostile), and the short load
 # test (label load; RUN_SERIAL: it saturates the CPUs, and its RSS bound must not see other tests).
 add_test(NAME http_hostile
          COMMAND ${VIGIL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/http_hostile_test.py --binary $<TARGET_FILE:vigil>)

@@ -23,7 +23,7 @@
 //
 // The schedule here, in the hybrid PR model with vigil's conventions (light gated fully by closed
 // eyes; the habitual light per cell; forced wake during shifts; the start entrained), is a causal
-// forward run on the knots `vigil simulate` would use:
+// forward run on the knots `simulate` would use:
 //   - onset: where the hybrid model itself falls asleep -- when D_v reaches 2.46 (H = H+) awake
 //     in free time (cause kScheduled), at a shift's end if D_v >= 2.46 then (kShiftEnd), or at the
 //     window's start if the entrained state is asleep (kWindowStart);
@@ -41,7 +41,7 @@
 // night it moves the wake from the first fall (~03:10) to the morning (~06:00, when the habitual
 // light comes on). On 50 rosters of the paper's random study it moves 13 of 228 episodes (free
 // nights after early shifts); no episode is "early" (D_v never above 2.46).
-// Kinds: within a free gap, a later episode that the next shift ends is a nap (issue 3's "extra
+// Kinds: within a free gap, a later episode that the next shift ends is a nap (the paper's "extra
 // episode before a shift"); all others are main sleeps. PlanProblem::naps is not applied: CNS is a
 // comparison schedule, not a plan, and need not satisfy the optimizer's comfort windows either.
 //
@@ -173,7 +173,7 @@ PlanSchedule cns_schedule(const PlanProblem& p, double step) {
   }
 
   // Effective episodes with their causes; within a free gap, an episode after the gap's first
-  // that is ended by the next shift is a nap (issue 3: an extra episode before a shift).
+  // that is ended by the next shift is a nap (the paper's extra episode before a shift).
   const std::vector<FreeGap> gaps = free_gaps(p);
   int previous_gap = -1;
   for (const Interval& iv : sleep) {

@@ -18,7 +18,7 @@ struct PlanContext {
   SwitchedRun<HybridPrModel> start;
   EntrainmentReport entrainment;
 
-  // The start state is entrained exactly as `vigil simulate` entrains it (1-minute step, memo).
+  // The start state is entrained exactly as `simulate` entrains it (1-minute step, memo).
   explicit PlanContext(const PlanProblem& p) : problem(p), model(p.tau_hours) {
     SimulationOptions o;
     const Entrained<HybridPrModel> e =
@@ -27,7 +27,7 @@ struct PlanContext {
     entrainment = e.report;
   }
 
-  // The knots `vigil simulate` would use for this plan at `step` with samples every
+  // The knots `simulate` would use for this plan at `step` with samples every
   // `output_step` (no sleep knots: the run splits its steps at the switches itself).
   std::vector<double> knots(double step, double output_step) const {
     PlanSchedule placeholder;
@@ -70,7 +70,7 @@ std::vector<IntendedEpisode> drop_naps(const PlanProblem& problem,
 SwitchCause onset_cause_at(const PlanProblem& problem, double t);
 SwitchCause wake_cause_at(const PlanProblem& problem, double t);
 // D_v at every episode bound, read off the explicit-sleep simulation at `step` (the bounds are
-// knots of that run, exactly as `vigil simulate` sees them).
+// knots of that run, exactly as `simulate` sees them).
 void annotate_drives(const PlanProblem& problem, PlanSchedule& schedule, double step);
 
 // The final pass: requested times rounded to whole seconds, light rounded to 0.01 lux within its

@@ -1,4 +1,4 @@
-// Evaluating a schedule the way `vigil simulate` runs it, and the figures reported for it.
+// Evaluating a schedule the way `simulate` runs it, and the figures reported for it.
 #include <algorithm>
 #include <cmath>
 #include <limits>

@@ -1,5 +1,5 @@
-// The optimizer on random rosters: every returned plan satisfies its constraints exactly (issue 3,
-// item 8), scores at least its spontaneous baseline, and can be observed and cancelled.
+// The optimizer on random rosters: every returned plan satisfies its constraints exactly, scores at
+// least its spontaneous baseline, and can be observed and cancelled.
 #include <catch2/catch.hpp>
 
 #include <atomic>

@@ -1,4 +1,4 @@
-// Property tests of the optimizer through the plan operation (issue 7, item 5): seeded random
+// Property tests of the optimizer through the plan operation: seeded random
 // rosters, written as JSON plan requests (2-10 days; day, evening, night or rotating shifts; tau
 // 23.9-24.5 h; habitual light, light limits, naps on and off, both objectives, preparation days,
 // fixed offsets or Europe/Berlin across its clock changes; 15-minute light cells), planned by

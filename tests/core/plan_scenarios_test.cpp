@@ -1,4 +1,4 @@
-// The paper's optimization scenarios (issue 3, items 7 and 8): the default optimizer must reach at
+// The paper's optimization scenarios: the default optimizer must reach at
 // least the paper's figure, or, where it does not yet (see each case), at least what it reached
 // when these tests were written minus a small tolerance, so that a regression fails. Every plan
 // must satisfy its constraints, checked independently of the optimizer's own bookkeeping by the
@@ -95,7 +95,7 @@ TEST_CASE("three nights without naps: none labeled, near the paper's -1.4533", "
   CHECK(plan(paper::three_nights(true)).metrics.objective > out.metrics.objective);
 }
 
-// The paper's reading of "no naps" (issue 3: a nap is an extra episode before a shift besides that
+// The paper's reading of "no naps" (the paper: a nap is an extra episode before a shift besides that
 // day's main sleep; the paper's first nap, 0.7 h, is the sleep before the first shift on the day the
 // window starts, after the worker's entrained night): without naps, no sleep that ends at a shift's
 // start may begin less than 18 h after the previous wake (the previous episode's, or the entrained

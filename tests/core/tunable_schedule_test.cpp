@@ -1,5 +1,5 @@
 // The adjoint gradient of the tunable-schedule run against central finite differences, on random
-// light and sleep schedules of a three-night roster (issue 3, item 3).
+// light and sleep schedules of a three-night roster.
 #include <catch2/catch.hpp>
 
 #include <cmath>
