@@ -3,6 +3,8 @@
 #include <cctype>
 #include <cstdio>
 #include <random>
+#include <utility>
+#include <variant>
 
 #include "api/problem_types.h"
 #include "server/routing.h"
@@ -33,7 +35,69 @@ HttpResponse unauthorized(bool token_sent) {
   return r;
 }
 
+// What `route` answers to a HEAD request, from what the GET route answered.
+RouteAction head_action(const RouteContext& context, RouteAction get_action) {
+  if (auto* deferred = std::get_if<DeferredWork>(&get_action))
+    return DeferredWork{[work = std::move(deferred->work)] { return head_response(work()); }};
+  if (const auto* poll = std::get_if<LongPoll>(&get_action))
+    return head_response(
+        guarded([&] { return plan_status_response(context.plans.get(poll->id), context.options.retry_after); }));
+  if (std::holds_alternative<EventStream>(get_action)) {
+    HttpResponse opening = event_stream_opening();
+    opening.omitted_body = OmittedBody{std::nullopt};
+    return opening;
+  }
+  return head_response(std::get<HttpResponse>(std::move(get_action)));
+}
+
+// `route` for GET and every other method.
+Routed dispatch(const RouteContext& context, HttpRequest http) {
+  Routed out{"unmatched", HttpResponse{}};
+  try {
+    Target target = split_target(http.target);
+    Resolution resolution = resolve(target.path, http.method, http.content_type, http.accept);
+    out.route = std::string(resolution.path_template);
+    if (resolution.refusal) {
+      out.action = std::move(*resolution.refusal);
+      return out;
+    }
+    const Route& route = *resolution.route;
+    // With API keys, every /v1 request names its owner.
+    Owner viewer;
+    const auto& keys = context.options.api_keys;
+    if (keys && !keys->empty() && needs_api_key(route)) {
+      const std::string token = bearer_token(http.authorization);
+      const auto key = token.empty() ? keys->end() : keys->find(token);
+      if (key == keys->end()) {
+        out.action = unauthorized(!http.authorization.empty());
+        return out;
+      }
+      viewer = key->second;
+    }
+    RouteRequest request{std::move(http), std::move(target), std::move(resolution.path), resolution.response_type,
+                         std::move(viewer)};
+    out.action = route.handler(context, request);
+  } catch (...) {
+    out.action = current_exception_response();
+  }
+  return out;
+}
+
 }  // namespace
+
+HttpResponse head_response(HttpResponse response) {
+  if (response.omitted_body) return response;
+  response.omitted_body = OmittedBody{response.body.size()};
+  response.body.clear();
+  return response;
+}
+
+HttpResponse event_stream_opening() {
+  HttpResponse r;
+  r.content_type = "text/event-stream; charset=utf-8";
+  r.headers = {{"Cache-Control", "no-store"}, {"X-Accel-Buffering", "no"}};
+  return r;
+}
 
 std::string sse_event(const PlanRecord& record) {
   std::string out = is_finished(record.status) ? "event: status\n" : "event: progress\n";
@@ -76,34 +140,9 @@ HttpResponse Router::plan_status_response(const std::optional<PlanRecord>& recor
 }
 
 Routed Router::route(HttpRequest http) const {
-  Routed out{"unmatched", HttpResponse{}};
-  try {
-    Target target = split_target(http.target);
-    Resolution resolution = resolve(target.path, http.method, http.content_type, http.accept);
-    out.route = std::string(resolution.path_template);
-    if (resolution.refusal) {
-      out.action = std::move(*resolution.refusal);
-      return out;
-    }
-    const Route& route = *resolution.route;
-    // With API keys, every /v1 request names its owner.
-    Owner viewer;
-    const auto& keys = context_->options.api_keys;
-    if (keys && !keys->empty() && needs_api_key(route)) {
-      const std::string token = bearer_token(http.authorization);
-      const auto key = token.empty() ? keys->end() : keys->find(token);
-      if (key == keys->end()) {
-        out.action = unauthorized(!http.authorization.empty());
-        return out;
-      }
-      viewer = key->second;
-    }
-    RouteRequest request{std::move(http), std::move(target), std::move(resolution.path), resolution.response_type,
-                         std::move(viewer)};
-    out.action = route.handler(*context_, request);
-  } catch (...) {
-    out.action = current_exception_response();
-  }
+  const bool head = http.method == "HEAD";
+  Routed out = dispatch(*context_, std::move(http));
+  if (head) out.action = head_action(*context_, std::move(out.action));
   return out;
 }
 

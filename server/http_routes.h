@@ -35,7 +35,10 @@ class Router {
   Router(PlanService& plans, HttpMetrics& metrics, RouterOptions options = {});
   ~Router();
 
-  // Never throws: every failure becomes a problem response (500 for a bug).
+  // Never throws: every failure becomes a problem response (500 for a bug). HEAD is answered by
+  // the GET route of the path, as head_response() of GET's answer, and never waits: a long-poll
+  // answers with the plan's status at once (as wait=0 would), an event stream with the
+  // event_stream_opening() and no events.
   Routed route(HttpRequest request) const;
 
   // For `Expect: 100-continue`: the error response that `route` would give a request with a body
@@ -53,6 +56,14 @@ class Router {
  private:
   std::unique_ptr<RouteContext> context_;
 };
+
+// The answer to a HEAD request whose GET answer is `response` (RFC 9110 section 9.3.2): the same
+// status and headers, the Content-Length of its body, no body. A response without body stays as
+// it is.
+HttpResponse head_response(HttpResponse response);
+
+// The status and headers that open a plan's event stream; its events follow as the body.
+HttpResponse event_stream_opening();
 
 // One Server-Sent Event carrying a status document: "event: progress" (or "status" once the plan
 // is finished), "id: <version>", "data: <JSON>".

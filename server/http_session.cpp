@@ -262,12 +262,12 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
     sse_ending_ = false;
     sse_writing_ = true;  // until the header is out
     sse_queue_.clear();
+    const HttpResponse opening = event_stream_opening();
     sse_header_.emplace(http::status::ok, version_);
     sse_header_->set(http::field::server, kServerName);
-    sse_header_->set(http::field::content_type, "text/event-stream; charset=utf-8");
-    sse_header_->set(http::field::cache_control, "no-store");
+    sse_header_->set(http::field::content_type, opening.content_type);
+    for (const auto& [name, value] : opening.headers) sse_header_->set(name, value);
     sse_header_->set("X-Request-Id", request_id_);
-    sse_header_->set("X-Accel-Buffering", "no");
     sse_header_->keep_alive(keep_alive_ && !shutting_down_);
     if (chunked_) sse_header_->chunked(true);
     sse_serializer_.emplace(*sse_header_);
@@ -389,6 +389,9 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
   void send(HttpResponse&& r) {
     if (mode_ == Mode::kClosed) return;
     mode_ = Mode::kBusy;
+    // The router answers HEAD without a body already; this covers the connection's own answers
+    // (413, 400, 503 busy) to a HEAD request.
+    if (method_ == "HEAD") r = head_response(std::move(r));
     auto res = std::make_shared<http::response<http::string_body>>();
     res->version(version_);
     res->result(static_cast<unsigned>(r.status));
@@ -397,9 +400,13 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session>
     for (const auto& [name, value] : r.headers) res->set(name, value);
     res->set("X-Request-Id", request_id_);
     if (r.status >= 500) res->set(http::field::cache_control, "no-store");
-    res->body() = std::move(r.body);
     res->keep_alive(keep_alive_ && !r.close && !shutting_down_);
-    res->prepare_payload();
+    if (r.omitted_body) {
+      if (r.omitted_body->length) res->content_length(*r.omitted_body->length);
+    } else {
+      res->body() = std::move(r.body);
+      res->prepare_payload();
+    }
     status_ = r.status;
     stream_.expires_after(state_.options.request_timeout);
     const bool linger = r.close;

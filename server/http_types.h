@@ -3,6 +3,7 @@
 #pragma once
 
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -23,12 +24,21 @@ struct HttpRequest {
   std::string body;
 };
 
+// What the answer to a HEAD request says about the body it leaves out (RFC 9110 section 9.3.2).
+struct OmittedBody {
+  // The Content-Length GET's body has; nullopt for an event stream, whose length is not known in
+  // advance (no Content-Length then: RFC 9110 section 8.6 allows only the true length).
+  std::optional<std::size_t> length;
+};
+
 struct HttpResponse {
   int status = 200;
   std::string content_type;                                  // "" when there is no body
   std::vector<std::pair<std::string, std::string>> headers;  // besides Content-Type/Length
   std::string body;
   bool close = false;  // close the connection after this response
+  // Set on the answer to a HEAD request: `body` is empty, and nothing follows the headers.
+  std::optional<OmittedBody> omitted_body;
 };
 
 // Run `work` off the I/O threads (on the request pool) and send what it returns.

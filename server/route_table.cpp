@@ -118,7 +118,10 @@ Resolution resolve(std::string_view path, std::string_view method, std::string_v
     if (!parameters) continue;
     out.path_template = route.path;
     allowed.push_back(route.method);
-    if (route.method == method) {
+    // Every GET route answers HEAD too (Router::route leaves the body out).
+    const bool serves_head = route.method == "GET";
+    if (serves_head) allowed.push_back("HEAD");
+    if (route.method == method || (serves_head && method == "HEAD")) {
       out.route = &route;
       out.path = std::move(*parameters);
     }

@@ -773,15 +773,34 @@ class HostileInputTest(unittest.TestCase):
     # ---- methods ----------------------------------------------------------------------------------
 
     def test_methods_not_allowed(self):
-        for method, path, allow in (("PATCH", "/v1/plans", "GET, POST"), ("PUT", "/v1/simulations", "POST"),
-                                    ("GET", "/v1/simulations", "POST"), ("HEAD", "/healthz", "GET"),
-                                    ("OPTIONS", "/v1/plans", "GET, POST"), ("POST", "/healthz", "GET"),
-                                    ("DELETE", "/v1/plans", "GET, POST"), ("TRACE", "/healthz", "GET"),
-                                    ("FOO", "/v1/plans/" + "0" * 32, "GET, DELETE"),
-                                    ("get", "/healthz", "GET")):
+        for method, path, allow in (("PATCH", "/v1/plans", "GET, HEAD, POST"), ("PUT", "/v1/simulations", "POST"),
+                                    ("GET", "/v1/simulations", "POST"), ("OPTIONS", "/v1/plans", "GET, HEAD, POST"),
+                                    ("POST", "/healthz", "GET, HEAD"), ("DELETE", "/v1/plans", "GET, HEAD, POST"),
+                                    ("TRACE", "/healthz", "GET, HEAD"),
+                                    ("FOO", "/v1/plans/" + "0" * 32, "GET, HEAD, DELETE"),
+                                    ("get", "/healthz", "GET, HEAD"), ("head", "/healthz", "GET, HEAD")):
             responses, _ = self.raw(request_bytes(method, path, headers={"Connection": "close"}))
             self.problem(responses[0], 405, "method-not-allowed")
             self.assertEqual(responses[0].header("Allow"), allow)
+
+    def test_head_sends_no_body_and_keeps_the_connection(self):
+        # HEAD then GET, pipelined on one connection: the HEAD answer is its header block alone,
+        # with the Content-Length GET's body has, and the GET's answer follows at once.
+        close = {"Connection": "close"}
+        for path, status in (("/healthz", 200), ("/v1/plans/%s/events" % ("0" * 32), 404), ("/v1/simulations", 405)):
+            get = parse_responses(exchange(self.server.port, request_bytes("GET", path, headers=close))[0])[0]
+            data, closed = exchange(self.server.port, request_bytes("HEAD", path) +
+                                    request_bytes("GET", "/healthz", headers=close))
+            self.assertTrue(closed)
+            head, sep, rest = data.partition(b"\r\n\r\n")
+            self.assertTrue(sep, data)
+            head = parse_responses(head + sep)[0]
+            self.assertEqual((head.status, get.status), (status, status))
+            self.assertEqual(head.headers["content-length"], str(len(get.body)))
+            self.assertGreater(len(get.body), 0)
+            self.assertNotIn("transfer-encoding", head.headers)
+            self.assertTrue(rest.startswith(b"HTTP/1.1 200 OK\r\n"), rest[:80])
+            self.assertEqual(parse_responses(rest)[0].body, b'{"status":"ok"}')
 
     def test_malformed_methods(self):
         for line in (b"G@T /healthz HTTP/1.1\r\n\r\n", b"GE\x00T /healthz HTTP/1.1\r\n\r\n",

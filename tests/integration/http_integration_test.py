@@ -264,14 +264,14 @@ class SimulationTest(ServerTest):
         for path in ["/index.html", "/v1", "/v1/plan", "/v1/plans/", "/v1/plans/abc/other", "/healthz/x", "/v2/plans"]:
             self.assert_problem(self.server.request("GET", path), 404)
         for method, path, allow in [
-            ("PUT", "/v1/plans", "GET, POST"),
+            ("PUT", "/v1/plans", "GET, HEAD, POST"),
             ("GET", "/v1/simulations", "POST"),
             ("DELETE", "/v1/simulations", "POST"),
-            ("POST", "/healthz", "GET"),
-            ("PATCH", "/v1/plans/0123456789abcdef0123456789abcdef", "GET, DELETE"),
-            ("POST", "/v1/plans/0123456789abcdef0123456789abcdef/result", "GET"),
-            ("DELETE", "/v1/plans/0123456789abcdef0123456789abcdef/events", "GET"),
-            ("POST", "/metrics", "GET"),
+            ("POST", "/healthz", "GET, HEAD"),
+            ("PATCH", "/v1/plans/0123456789abcdef0123456789abcdef", "GET, HEAD, DELETE"),
+            ("POST", "/v1/plans/0123456789abcdef0123456789abcdef/result", "GET, HEAD"),
+            ("DELETE", "/v1/plans/0123456789abcdef0123456789abcdef/events", "GET, HEAD"),
+            ("POST", "/metrics", "GET, HEAD"),
         ]:
             r = self.server.request(method, path, b"{}" if method in ("POST", "PUT", "PATCH") else None,
                                     {"Content-Type": "application/json"})
@@ -654,6 +654,99 @@ class EventStreamTest(ServerTest):
         self.assertEqual([e[0] for e in events], ["status"])
         self.assertEqual(json.loads(events[0][1])["status"], "succeeded")
         self.assert_problem(self.server.request("GET", "/v1/plans/%s/events" % ("f" * 32)), 404)
+
+
+class HeadTest(ServerTest):
+    """HEAD on every kind of GET route: GET's status and headers, no body, no waiting; the
+    connection stays usable after each answer."""
+    server_args = ("--workers", "1")
+
+    # The headers a HEAD answer must share with GET's (besides X-Request-Id, which differs).
+    SHARED = ("Content-Type", "Content-Length", "Retry-After", "Cache-Control", "Content-Disposition",
+              "X-Content-Type-Options", "Allow", "Transfer-Encoding")
+
+    def head_then_get(self, conn, path):
+        """HEAD, then GET of `path` on the keep-alive connection `conn`; checks that HEAD answered as
+        GET without its body. Returns both."""
+        t0 = time.monotonic()
+        head = self.server.request("HEAD", path, conn=conn)
+        self.assertLess(time.monotonic() - t0, 2.0, "HEAD %s waited" % path)
+        get = self.server.request("GET", path, conn=conn)
+        self.assertEqual(head.body, b"", path)
+        self.assertEqual(head.status, get.status, path)
+        self.assertEqual(get.header("Content-Length"), str(len(get.body)), path)
+        for name in self.SHARED:
+            self.assertEqual(head.header(name), get.header(name), "%s %s" % (path, name))
+        return head, get
+
+    def test_head_of_every_kind_of_get(self):
+        conn = self.server.connection()
+        try:
+            head, _ = self.head_then_get(conn, "/healthz")
+            self.assertEqual((head.status, head.header("Content-Length")), (200, "15"))
+            self.head_then_get(conn, "/openapi.yaml")
+            self.head_then_get(conn, "/")
+            self.head_then_get(conn, "/v1/plans/" + "f" * 32)  # a 404 problem, bodiless
+
+            # A succeeded plan: status, result, plot and calendar (the last three deferred work).
+            plan_id = self.submit(SMALL_PLAN)
+            self.wait_for(plan_id, {"succeeded"})
+            base = "/v1/plans/" + plan_id
+            for path, media_type in ((base, "application/json"), (base + "/result", "application/json"),
+                                     (base + "/workers/w0/plot.svg", "image/svg+xml"),
+                                     (base + "/workers/w0/schedule.ics", "text/calendar; charset=utf-8")):
+                head, _ = self.head_then_get(conn, path)
+                self.assertEqual((head.status, head.header("Content-Type")), (200, media_type), path)
+                self.assertGreater(int(head.header("Content-Length")), 100, path)
+            head, _ = self.head_then_get(conn, base + "/workers/nobody/plot.svg")
+            self.assertEqual(head.status, 404)
+
+            # A queued plan behind a running one: ?wait= answers at once, as wait=0 would.
+            running = self.submit(BIG_PLAN)
+            queued = self.submit(BIG_PLAN)
+            self.wait_for(running, {"running"})
+            t0 = time.monotonic()
+            head = self.server.request("HEAD", "/v1/plans/%s?wait=20" % queued, conn=conn)
+            self.assertLess(time.monotonic() - t0, 1.0)
+            get = self.server.request("GET", "/v1/plans/" + queued, conn=conn)
+            self.assertEqual(get.json()["status"], "queued")
+            self.assertEqual((head.status, head.body, head.header("Retry-After")), (200, b"", "1"))
+            self.assertEqual(head.header("Content-Length"), str(len(get.body)))
+
+            # The event stream, of a running and of a finished plan: its headers at once, no events,
+            # no Content-Length (a stream's length is not known); the next GET is answered.
+            for events_of in (running, plan_id):
+                t0 = time.monotonic()
+                head = self.server.request("HEAD", "/v1/plans/%s/events" % events_of, conn=conn)
+                self.assertLess(time.monotonic() - t0, 1.0)
+                self.assertEqual(head.status, 200)
+                self.assertEqual(head.header("Content-Type"), "text/event-stream; charset=utf-8")
+                self.assertEqual(head.header("Cache-Control"), "no-store")
+                self.assertIsNone(head.header("Content-Length"))
+                self.assertIsNone(head.header("Transfer-Encoding"))
+                self.assertEqual(head.body, b"")
+                r = self.server.request("GET", "/v1/plans/" + events_of, conn=conn)
+                self.assertEqual(r.json()["id"], events_of)
+            head, _ = self.head_then_get(conn, "/v1/plans/%s/events" % ("f" * 32))
+            self.assertEqual(head.status, 404)
+
+            # HEAD where GET is not allowed is 405 with Allow, bodiless as well.
+            head = self.server.request("HEAD", "/v1/simulations", conn=conn)
+            self.assertEqual((head.status, head.header("Allow"), head.body), (405, "POST", b""))
+            self.assertEqual(head.header("Content-Type"), "application/problem+json")
+            self.assertEqual(self.server.request("GET", "/healthz", conn=conn).json(), {"status": "ok"})
+        finally:
+            conn.close()
+        self.server.request("DELETE", "/v1/plans/" + queued)
+        self.server.request("DELETE", "/v1/plans/" + running)
+
+        # Metrics and logs count HEAD as its own method.
+        text = self.server.request("GET", "/metrics").body.decode()
+        self.assertIn('vigil_http_requests_total{route="/healthz",method="HEAD",code="200"} 1\n', text)
+        self.assertIn('vigil_http_requests_total{route="/v1/plans/{id}/events",method="HEAD",code="200"} 2\n', text)
+        self.assertIn('vigil_http_requests_total{route="/v1/simulations",method="HEAD",code="405"} 1\n', text)
+        time.sleep(0.2)
+        self.assertRegex("\n".join(self.server.log()), r"method=HEAD path=/healthz status=200 duration_ms=")
 
 
 class QueueFullTest(ServerTest):
@@ -1067,7 +1160,7 @@ class WorkerViewsTest(ServerTest):
             r = self.server.request(method, base + "/plot.svg", b"{}" if method == "POST" else None,
                                     {"Content-Type": "application/json"})
             self.assert_problem(r, 405)
-            self.assertEqual(r.header("Allow"), "GET")
+            self.assertEqual(r.header("Allow"), "GET, HEAD")
 
         # Metrics and logs name the route templates.
         text = self.server.request("GET", "/metrics").body.decode()

@@ -92,6 +92,19 @@ std::string header(const HttpResponse& r, const std::string& name) {
   return "";
 }
 
+// `head` is the answer to HEAD for GET's answer `get`: the same status and headers, GET's
+// Content-Length, no body.
+void check_head_of(const HttpResponse& head, const HttpResponse& get) {
+  CHECK(get.body.size() > 0);
+  CHECK_FALSE(get.omitted_body);
+  CHECK(head.status == get.status);
+  CHECK(head.content_type == get.content_type);
+  CHECK(head.headers == get.headers);
+  CHECK(head.body.empty());
+  REQUIRE(head.omitted_body);
+  CHECK(head.omitted_body->length == get.body.size());
+}
+
 json problem_of(const HttpResponse& r) {
   CHECK(r.content_type == "application/problem+json");
   const json doc = json::parse(r.body);
@@ -140,10 +153,87 @@ TEST_CASE("unknown paths are 404 and wrong methods 405 with Allow", "[server][ht
   }
   const HttpResponse r = f.respond("PUT", "/v1/plans", "{}");
   CHECK(r.status == 405);
-  CHECK(header(r, "Allow") == "GET, POST");
-  CHECK(header(f.respond("POST", "/v1/plans/abc", "{}"), "Allow") == "GET, DELETE");
+  CHECK(header(r, "Allow") == "GET, HEAD, POST");
+  CHECK(header(f.respond("POST", "/v1/plans/abc", "{}"), "Allow") == "GET, HEAD, DELETE");
   CHECK(header(f.respond("GET", "/v1/simulations"), "Allow") == "POST");
+  CHECK(header(f.respond("PUT", "/healthz", "{}"), "Allow") == "GET, HEAD");
   CHECK(f.route("PUT", "/v1/plans/abc/result").route == "/v1/plans/{id}/result");
+}
+
+TEST_CASE("HEAD answers as GET without the body and never waits", "[server][http]") {
+  Fixture f;
+  // Plain responses: an operational endpoint, the API document, the plan list, the web page.
+  for (const char* path : {"/healthz", "/readyz", "/openapi.yaml", "/v1/plans?limit=5", "/"}) {
+    INFO(path);
+    CHECK(f.route("HEAD", path).route == f.route("GET", path).route);
+    check_head_of(f.respond("HEAD", path), f.respond("GET", path));
+  }
+  // Refusals are bodiless too: 404, 400, 404 of a plan.
+  for (const char* path : {"/nowhere", "/v1/plans?limit=0", "/v1/plans/0123456789abcdef0123456789abcdef",
+                           "/v1/plans/0123456789abcdef0123456789abcdef/events"}) {
+    INFO(path);
+    check_head_of(f.respond("HEAD", path), f.respond("GET", path));
+  }
+  // HEAD is not allowed where GET is not: a 405 whose problem document (naming HEAD) is left out.
+  const HttpResponse refused = f.respond("HEAD", "/v1/simulations");
+  CHECK(refused.status == 405);
+  CHECK(header(refused, "Allow") == "POST");
+  CHECK(refused.content_type == "application/problem+json");
+  CHECK(refused.body.empty());
+  REQUIRE(refused.omitted_body);
+  CHECK(refused.omitted_body->length > 0u);
+
+  // Deferred work (result, plot, calendar) stays deferred, and its answer loses the body.
+  const std::string id = json::parse(f.respond("POST", "/v1/plans", kSmallPlan).body).at("id");
+  f.wait_until_finished(id);
+  for (const std::string leaf : {"/result", "/workers/w1/plot.svg", "/workers/w1/schedule.ics", "/workers/w9/plot.svg"}) {
+    INFO(leaf);
+    CHECK(std::holds_alternative<DeferredWork>(f.route("HEAD", "/v1/plans/" + id + leaf).action));
+    check_head_of(f.respond("HEAD", "/v1/plans/" + id + leaf), f.respond("GET", "/v1/plans/" + id + leaf));
+  }
+  CHECK(header(f.respond("HEAD", "/v1/plans/" + id + "/workers/w1/schedule.ics"), "Content-Disposition") ==
+        "attachment; filename=\"w1.ics\"");
+
+  // A long-poll answers at once with the status, as wait=0 would: the second plan waits in the
+  // queue behind the first on the one planning thread, so its status document stays the same.
+  f.respond("POST", "/v1/plans", long_plan());
+  const std::string queued = json::parse(f.respond("POST", "/v1/plans", long_plan()).body).at("id");
+  REQUIRE(f.plans.get(queued)->status == vigil::server::PlanStatus::kQueued);
+  CHECK(std::holds_alternative<LongPoll>(f.route("GET", "/v1/plans/" + queued + "?wait=5").action));
+  const HttpResponse polled = f.respond("HEAD", "/v1/plans/" + queued + "?wait=5");
+  check_head_of(polled, f.respond("GET", "/v1/plans/" + queued));
+  CHECK(header(polled, "Retry-After") == "1");
+
+  // The event stream: its opening headers, no body and no Content-Length (a stream's length is not
+  // known), for a running plan as for a finished one.
+  for (const std::string& plan : {queued, id}) {
+    CHECK(std::holds_alternative<EventStream>(f.route("GET", "/v1/plans/" + plan + "/events").action));
+    const HttpResponse events = f.respond("HEAD", "/v1/plans/" + plan + "/events");
+    CHECK(events.status == 200);
+    CHECK(events.content_type == "text/event-stream; charset=utf-8");
+    CHECK(header(events, "Cache-Control") == "no-store");
+    CHECK(header(events, "X-Accel-Buffering") == "no");
+    CHECK(events.body.empty());
+    REQUIRE(events.omitted_body);
+    CHECK_FALSE(events.omitted_body->length);
+  }
+
+  // The lower-case method is another method, not HEAD.
+  CHECK(f.respond("head", "/healthz").status == 405);
+  CHECK_FALSE(f.respond("head", "/healthz").omitted_body);
+}
+
+TEST_CASE("head_response keeps the length of the body it leaves out, once", "[server][http]") {
+  HttpResponse get;
+  get.status = 409;
+  get.content_type = "application/problem+json";
+  get.headers = {{"Retry-After", "1"}};
+  get.body = std::string(1234, 'x');
+  const HttpResponse head = vigil::server::head_response(get);
+  check_head_of(head, get);
+  const HttpResponse again = vigil::server::head_response(head);
+  REQUIRE(again.omitted_body);
+  CHECK(again.omitted_body->length == 1234u);
 }
 
 TEST_CASE("POST bodies must be application/json in UTF-8", "[server][http]") {
@@ -291,7 +381,7 @@ TEST_CASE("worker plot and calendar routes: templates, 404 and 405", "[server][h
   for (const char* method : {"POST", "DELETE", "PUT"}) {
     const HttpResponse r = f.respond(method, plan + "/workers/w1/schedule.ics", "{}");
     CHECK(r.status == 405);
-    CHECK(header(r, "Allow") == "GET");
+    CHECK(header(r, "Allow") == "GET, HEAD");
     CHECK(f.route(method, plan + "/workers/w1/plot.svg").route == "/v1/plans/{id}/workers/{worker}/plot.svg");
   }
   // Unknown and implausible plans are 404 "plan-not-found".

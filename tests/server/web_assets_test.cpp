@@ -87,7 +87,7 @@ TEST_CASE("GET / and the page's assets are web/, embedded", "[server][http][web]
   CHECK(f.get("/app.js/x").second.status == 404);
   const auto [route, post] = f.get("/", "POST");
   CHECK(post.status == 405);
-  CHECK(header(post, "Allow") == "GET");
+  CHECK(header(post, "Allow") == "GET, HEAD");
 }
 
 TEST_CASE("the page loads only its own assets and has no inline code", "[server][http][web]") {
