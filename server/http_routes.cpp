@@ -50,7 +50,8 @@ RouteAction head_action(const RouteContext& context, RouteAction get_action) {
   return head_response(std::get<HttpResponse>(std::move(get_action)));
 }
 
-// `route` for GET and every other method.
+// The table's checks, the API key and the route's handler: `route`, which then makes a HEAD
+// request's answer of what this answered (a HEAD request reaches the GET route).
 Routed dispatch(const RouteContext& context, HttpRequest http) {
   Routed out{"unmatched", HttpResponse{}};
   try {

@@ -785,19 +785,23 @@ class HostileInputTest(unittest.TestCase):
 
     def test_head_sends_no_body_and_keeps_the_connection(self):
         # HEAD then GET, pipelined on one connection: the HEAD answer is its header block alone,
-        # with the Content-Length GET's body has, and the GET's answer follows at once.
+        # with the Content-Length of the body it leaves out, and the GET's answer follows at once.
+        # That body is GET's; for the 405 it is the problem document naming the method, which
+        # "head" (another method, whose answer has its body) gets with the same length.
         close = {"Connection": "close"}
-        for path, status in (("/healthz", 200), ("/v1/plans/%s/events" % ("0" * 32), 404), ("/v1/simulations", 405)):
-            get = parse_responses(exchange(self.server.port, request_bytes("GET", path, headers=close))[0])[0]
+        for path, status, full in (("/healthz", 200, "GET"), ("/v1/plans/%s/events" % ("0" * 32), 404, "GET"),
+                                   ("/v1/simulations", 405, "head")):
+            full = parse_responses(exchange(self.server.port, request_bytes(full, path, headers=close))[0])[0]
             data, closed = exchange(self.server.port, request_bytes("HEAD", path) +
                                     request_bytes("GET", "/healthz", headers=close))
             self.assertTrue(closed)
             head, sep, rest = data.partition(b"\r\n\r\n")
             self.assertTrue(sep, data)
             head = parse_responses(head + sep)[0]
-            self.assertEqual((head.status, get.status), (status, status))
-            self.assertEqual(head.headers["content-length"], str(len(get.body)))
-            self.assertGreater(len(get.body), 0)
+            self.assertEqual((head.status, full.status), (status, status))
+            self.assertEqual(head.headers["content-length"], str(len(full.body)))
+            self.assertGreater(len(full.body), 0)
+            self.assertEqual(head.header("allow"), full.header("allow"))
             self.assertNotIn("transfer-encoding", head.headers)
             self.assertTrue(rest.startswith(b"HTTP/1.1 200 OK\r\n"), rest[:80])
             self.assertEqual(parse_responses(rest)[0].body, b'{"status":"ok"}')
