@@ -61,92 +61,130 @@ std::string trimmed(std::string_view s) {
   return std::string(s.substr(a, b - a));
 }
 
-// RFC 4180 records, with the leniencies documented in the header.
-std::vector<Record> read_records(std::string_view text, Errors& errors) {
-  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);
-  std::vector<Record> records;
-  std::size_t i = 0;
-  int line = 1;
-  const auto at_eol = [&] { return i >= text.size() || text[i] == '\n' || text[i] == '\r'; };
-  const auto consume_eol = [&] {
-    if (i < text.size() && text[i] == '\r') ++i;
-    if (i < text.size() && text[i] == '\n') ++i;
-    ++line;
-  };
-  while (i < text.size()) {
-    Record r;
-    r.line = line;
-    for (;;) {
-      std::size_t j = i;
-      while (j < text.size() && is_blank_char(text[j])) ++j;
-      if (j < text.size() && text[j] == '"') {
-        // Quoted field.
-        i = j + 1;
-        r.quoted_any = true;
-        std::string value;
-        bool closed = false;
-        while (i < text.size()) {
-          const char c = text[i];
-          if (c == '"') {
-            if (i + 1 < text.size() && text[i + 1] == '"') {
-              value += '"';
-              i += 2;
-              continue;
-            }
-            ++i;
-            closed = true;
-            break;
-          }
-          if (c == '\r' || c == '\n') {
-            // A line break inside the field: kept as LF, counted as one physical line.
-            if (c == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
-            value += '\n';
-            ++line;
-            ++i;
-            continue;
-          }
-          value += c;
-          ++i;
-        }
-        if (!closed) {
-          errors.add(line_pointer(r.line), "a quoted field is never closed (a '\"' is missing)");
-          r.bad = true;
-          r.fields.push_back(value);
+// Splits the text into RFC 4180 records, with the leniencies documented in the header, counting
+// physical lines so that every error can name the line its record starts on.
+class RecordReader {
+ public:
+  RecordReader(std::string_view text, Errors& errors) : text_(text), errors_(errors) {
+    if (text_.starts_with("\xEF\xBB\xBF")) text_.remove_prefix(3);
+  }
+
+  std::vector<Record> read_all() {
+    std::vector<Record> records;
+    while (i_ < text_.size()) {
+      Record r;
+      r.line = line_;
+      do {
+        if (!read_field(r)) {  // a quote left open swallows the rest of the text
           records.push_back(std::move(r));
           return records;
         }
-        while (i < text.size() && is_blank_char(text[i])) ++i;
-        if (!at_eol() && text[i] != ',') {
-          if (!r.bad)
-            errors.add(line_pointer(r.line), "text after a closing quote; a quoted field must end at a comma or the "
-                                             "line's end");
-          r.bad = true;
-          while (!at_eol() && text[i] != ',') ++i;
+      } while (consume_comma());
+      consume_eol();
+      const bool blank = r.fields.size() == 1 && r.fields[0].empty() && !r.quoted_any;
+      if (!blank) records.push_back(std::move(r));
+    }
+    return records;
+  }
+
+ private:
+  bool at_eol() const { return i_ >= text_.size() || text_[i_] == '\n' || text_[i_] == '\r'; }
+  void consume_eol() {
+    if (i_ < text_.size() && text_[i_] == '\r') ++i_;
+    if (i_ < text_.size() && text_[i_] == '\n') ++i_;
+    ++line_;
+  }
+  bool consume_comma() {
+    if (i_ >= text_.size() || text_[i_] != ',') return false;
+    ++i_;
+    return true;
+  }
+
+  // Appends the next field to `r`; false when it is a quoted field that is never closed.
+  bool read_field(Record& r) {
+    std::size_t j = i_;
+    while (j < text_.size() && is_blank_char(text_[j])) ++j;
+    if (j < text_.size() && text_[j] == '"') {
+      i_ = j + 1;
+      return read_quoted_field(r);
+    }
+    read_unquoted_field(r);
+    return true;
+  }
+
+  // After the opening quote.
+  bool read_quoted_field(Record& r) {
+    r.quoted_any = true;
+    QuotedValue value = read_quoted_value();
+    if (!value.closed) {
+      errors_.add(line_pointer(r.line), "a quoted field is never closed (a '\"' is missing)");
+      r.bad = true;
+      r.fields.push_back(value.text);
+      return false;
+    }
+    while (i_ < text_.size() && is_blank_char(text_[i_])) ++i_;
+    if (!at_eol() && text_[i_] != ',') {
+      if (!r.bad)
+        errors_.add(line_pointer(r.line), "text after a closing quote; a quoted field must end at a comma or the "
+                                          "line's end");
+      r.bad = true;
+      while (!at_eol() && text_[i_] != ',') ++i_;
+    }
+    r.fields.push_back(std::move(value.text));
+    return true;
+  }
+
+  struct QuotedValue {
+    std::string text;
+    bool closed = false;  // the closing quote was found before the text ended
+  };
+
+  // The value up to the closing quote, with "" read as one quote.
+  QuotedValue read_quoted_value() {
+    QuotedValue value;
+    while (i_ < text_.size()) {
+      const char c = text_[i_];
+      if (c == '"') {
+        if (i_ + 1 < text_.size() && text_[i_ + 1] == '"') {
+          value.text += '"';
+          i_ += 2;
+          continue;
         }
-        r.fields.push_back(std::move(value));
-      } else {
-        const std::size_t start = i;
-        while (!at_eol() && text[i] != ',') ++i;
-        const std::string value = trimmed(text.substr(start, i - start));
-        if (value.find('"') != std::string::npos && !r.bad) {
-          errors.add(line_pointer(r.line), "a '\"' inside an unquoted field; quote the whole field and write \"\" "
-                                           "for each quote in it");
-          r.bad = true;
-        }
-        r.fields.push_back(value);
+        ++i_;
+        value.closed = true;
+        return value;
       }
-      if (i < text.size() && text[i] == ',') {
-        ++i;
+      if (c == '\r' || c == '\n') {
+        // A line break inside the field: kept as LF, counted as one physical line.
+        if (c == '\r' && i_ + 1 < text_.size() && text_[i_ + 1] == '\n') ++i_;
+        value.text += '\n';
+        ++line_;
+        ++i_;
         continue;
       }
-      break;
+      value.text += c;
+      ++i_;
     }
-    consume_eol();
-    const bool blank = r.fields.size() == 1 && r.fields[0].empty() && !r.quoted_any;
-    if (!blank) records.push_back(std::move(r));
+    return value;
   }
-  return records;
-}
+
+  void read_unquoted_field(Record& r) {
+    const std::size_t start = i_;
+    while (!at_eol() && text_[i_] != ',') ++i_;
+    const std::string value = trimmed(text_.substr(start, i_ - start));
+    if (value.find('"') != std::string::npos && !r.bad) {
+      errors_.add(line_pointer(r.line), "a '\"' inside an unquoted field; quote the whole field and write \"\" "
+                                        "for each quote in it");
+      r.bad = true;
+    }
+    r.fields.push_back(value);
+  }
+
+  std::string_view text_;
+  Errors& errors_;
+  std::size_t i_ = 0;  // the next character to read
+  int line_ = 1;       // the physical line of text_[i_]
+};
 
 std::string lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -241,123 +279,154 @@ CsvRosterOptions csv_roster_options(const std::map<std::string, std::string>& qu
   return options;
 }
 
-CsvRoster parse_csv_roster(std::string_view text, const CsvRosterOptions& options) {
-  // Query parameters first: they shape how the body is read.
+namespace {
+
+// The query parameters, checked before the body is read: the time zone decides how its times read.
+struct Settings {
   std::string objective = "shift_alertness";
+  std::optional<WallClock> zone;
+  std::optional<Time> horizon_start, horizon_end;
+};
+
+std::optional<Time> query_time(const std::optional<std::string>& value, const char* name,
+                               const std::optional<WallClock>& zone) {
+  if (!value) return std::nullopt;
+  try {
+    return parse_time(*value, zone);
+  } catch (const std::invalid_argument& e) {
+    throw InvalidQueryParameter(name, e.what());
+  }
+}
+
+Settings read_settings(const CsvRosterOptions& options) {
+  Settings settings;
   if (options.objective) {
     if (!objective_from_name(*options.objective))
       throw InvalidQueryParameter("objective", "unknown objective \"" + *options.objective + "\"; expected one of " +
                                                    std::string(kObjectiveNames));
-    objective = *options.objective;
+    settings.objective = *options.objective;
   }
-  std::optional<WallClock> zone;
   if (options.timezone) {
     try {
-      zone = WallClock::zone(*options.timezone);
+      settings.zone = WallClock::zone(*options.timezone);
     } catch (const std::invalid_argument& e) {
       throw InvalidQueryParameter("timezone", e.what());
     }
   }
-  std::optional<Time> horizon_start, horizon_end;
-  const auto query_time = [&](const std::optional<std::string>& value, const char* name) -> std::optional<Time> {
-    if (!value) return std::nullopt;
-    try {
-      return parse_time(*value, zone);
-    } catch (const std::invalid_argument& e) {
-      throw InvalidQueryParameter(name, e.what());
-    }
-  };
-  horizon_start = query_time(options.horizon_start, "horizon_start");
-  horizon_end = query_time(options.horizon_end, "horizon_end");
-  if (horizon_start && horizon_end && horizon_end->unix_seconds <= horizon_start->unix_seconds)
+  settings.horizon_start = query_time(options.horizon_start, "horizon_start", settings.zone);
+  settings.horizon_end = query_time(options.horizon_end, "horizon_end", settings.zone);
+  if (settings.horizon_start && settings.horizon_end &&
+      settings.horizon_end->unix_seconds <= settings.horizon_start->unix_seconds)
     throw InvalidQueryParameter("horizon_end", "must be after horizon_start");
+  return settings;
+}
 
-  Errors errors;
-  const std::vector<Record> records = read_records(text, errors);
-  if (records.empty()) {
-    errors.add("/csv", "holds no records; expected the header worker,start,end and one row per shift");
-    errors.throw_if_any();
-  }
+// Where the three columns are in every record. A repeated column is reported and its first
+// occurrence used; a missing one ends the reading, since no row could be read without it.
+struct Columns {
+  std::size_t worker = 0, start = 0, end = 0;
+  std::size_t count = 0;  // fields per record
+};
 
-  // The header.
-  const Record& header = records.front();
+Columns read_header(const Record& header, Errors& errors) {
   std::map<std::string, std::size_t> column;
   for (std::size_t k = 0; k < header.fields.size(); ++k) {
     const std::string name = lower(trimmed(header.fields[k]));
     if (name != "worker" && name != "start" && name != "end") continue;
     if (!column.emplace(name, k).second) errors.add("/csv/header", "names the column " + name + " twice");
   }
-  std::vector<std::string> missing;
+  std::string missing;
   for (const char* name : {"worker", "start", "end"})
-    if (!column.count(name)) missing.push_back(name);
+    if (!column.count(name)) missing += (missing.empty() ? "" : ", ") + std::string(name);
   if (!missing.empty()) {
-    std::string list;
-    for (const std::string& m : missing) list += (list.empty() ? "" : ", ") + m;
     errors.add("/csv/header", "must name the columns worker, start and end (the first record is the header); "
-                              "missing: " + list);
+                              "missing: " + missing);
     errors.throw_if_any();
   }
-  if (records.size() == 1) errors.add("/csv", "has a header but no shifts; expected one row per shift");
+  return {column["worker"], column["start"], column["end"], header.fields.size()};
+}
 
-  // The rows.
-  std::vector<Worker> workers;
-  std::map<std::string, std::size_t> worker_index;
-  for (std::size_t r = 1; r < records.size(); ++r) {
-    const Record& rec = records[r];
-    if (rec.bad) continue;
-    if (rec.fields.size() != header.fields.size()) {
-      errors.add(line_pointer(rec.line), "has " + std::to_string(rec.fields.size()) + " field" +
-                                             (rec.fields.size() == 1 ? "" : "s") + "; the header has " +
-                                             std::to_string(header.fields.size()));
-      continue;
-    }
-    const std::string& id = rec.fields[column["worker"]];
-    bool ok = true;
-    if (id.empty() || id.size() > kMaxWorkerIdLength) {
-      errors.add(field_pointer(rec.line, "worker"),
-                 "must be 1 to " + std::to_string(kMaxWorkerIdLength) + " characters long");
-      ok = false;
-    } else if (!std::all_of(id.begin(), id.end(), valid_id_char)) {
-      errors.add(field_pointer(rec.line, "worker"), "may contain only letters A-Z and a-z, digits and . _ -");
-      ok = false;
-    }
-    std::optional<Time> start, end;
-    for (const char* name : {"start", "end"}) {
-      try {
-        (std::string_view(name) == "start" ? start : end) = parse_time(rec.fields[column[name]], zone);
-      } catch (const std::invalid_argument& e) {
-        std::string detail = e.what();
-        if (!zone && detail.find("missing UTC offset") != std::string::npos)
-          detail += ", or name the roster's time zone with the timezone query parameter";
-        errors.add(field_pointer(rec.line, name), detail);
-        ok = false;
-      }
-    }
-    if (start && end && end->unix_seconds <= start->unix_seconds) {
-      errors.add(field_pointer(rec.line, "end"), "must be after start");
-      ok = false;
-    }
-    if (!ok) continue;
-    auto [it, fresh] = worker_index.emplace(id, workers.size());
-    if (fresh) {
-      if (workers.size() >= static_cast<std::size_t>(kMaxWorkers)) {
-        errors.add(field_pointer(rec.line, "worker"), "is the " + ordinal(workers.size() + 1) + " worker; at most " +
-                                                          std::to_string(kMaxWorkers) + " are allowed per roster");
-        worker_index.erase(it);
-        continue;
-      }
-      workers.push_back({id, rec.line, {}});
-    }
-    Worker& w = workers[it->second];
-    if (w.shifts.size() >= kMaxShiftsPerWorker) {
-      errors.add(line_pointer(rec.line), "is the " + ordinal(w.shifts.size() + 1) + " shift of " + id + "; at most " +
-                                             std::to_string(kMaxShiftsPerWorker) + " are allowed per worker");
-      continue;
-    }
-    w.shifts.push_back({rec.line, *start, *end});
+// Why `id` cannot name a worker (the plan request's rules), or nullopt.
+std::optional<std::string> worker_id_problem(const std::string& id) {
+  if (id.empty() || id.size() > kMaxWorkerIdLength)
+    return "must be 1 to " + std::to_string(kMaxWorkerIdLength) + " characters long";
+  if (!std::all_of(id.begin(), id.end(), valid_id_char)) return "may contain only letters A-Z and a-z, digits and . _ -";
+  return std::nullopt;
+}
+
+std::optional<Time> row_time(const Record& rec, std::size_t column, const char* name,
+                             const std::optional<WallClock>& zone, Errors& errors) {
+  try {
+    return parse_time(rec.fields[column], zone);
+  } catch (const std::invalid_argument& e) {
+    std::string detail = e.what();
+    if (!zone && detail.find("missing UTC offset") != std::string::npos)
+      detail += ", or name the roster's time zone with the timezone query parameter";
+    errors.add(field_pointer(rec.line, name), detail);
+    return std::nullopt;
   }
+}
 
-  // Overlaps, per worker (named by line; the plan request would name JSON positions).
+struct Row {
+  std::string id;
+  Shift shift;
+};
+
+// One shift record; nullopt after reporting what is wrong with it. Every field is checked, so that
+// one response lists all of a row's errors.
+std::optional<Row> read_row(const Record& rec, const Columns& columns, const std::optional<WallClock>& zone,
+                            Errors& errors) {
+  if (rec.fields.size() != columns.count) {
+    errors.add(line_pointer(rec.line), "has " + std::to_string(rec.fields.size()) + " field" +
+                                           (rec.fields.size() == 1 ? "" : "s") + "; the header has " +
+                                           std::to_string(columns.count));
+    return std::nullopt;
+  }
+  const std::string& id = rec.fields[columns.worker];
+  const std::optional<std::string> id_problem = worker_id_problem(id);
+  if (id_problem) errors.add(field_pointer(rec.line, "worker"), *id_problem);
+  const std::optional<Time> start = row_time(rec, columns.start, "start", zone, errors);
+  const std::optional<Time> end = row_time(rec, columns.end, "end", zone, errors);
+  const bool ordered = !start || !end || end->unix_seconds > start->unix_seconds;
+  if (!ordered) errors.add(field_pointer(rec.line, "end"), "must be after start");
+  if (id_problem || !start || !end || !ordered) return std::nullopt;
+  return Row{id, {rec.line, *start, *end}};
+}
+
+// The workers in the order of their first row, each with its shifts in row order, within the
+// plan request's limits on workers and shifts (a row beyond them is reported and left out).
+class WorkerList {
+ public:
+  void add(const Row& row, Errors& errors) {
+    auto [it, fresh] = index_.emplace(row.id, workers_.size());
+    if (fresh) {
+      if (workers_.size() >= static_cast<std::size_t>(kMaxWorkers)) {
+        errors.add(field_pointer(row.shift.line, "worker"), "is the " + ordinal(workers_.size() + 1) +
+                                                                 " worker; at most " + std::to_string(kMaxWorkers) +
+                                                                 " are allowed per roster");
+        index_.erase(it);
+        return;
+      }
+      workers_.push_back({row.id, row.shift.line, {}});
+    }
+    Worker& w = workers_[it->second];
+    if (w.shifts.size() >= kMaxShiftsPerWorker) {
+      errors.add(line_pointer(row.shift.line), "is the " + ordinal(w.shifts.size() + 1) + " shift of " + row.id +
+                                                   "; at most " + std::to_string(kMaxShiftsPerWorker) +
+                                                   " are allowed per worker");
+      return;
+    }
+    w.shifts.push_back(row.shift);
+  }
+  const std::vector<Worker>& workers() const { return workers_; }
+
+ private:
+  std::vector<Worker> workers_;
+  std::map<std::string, std::size_t> index_;
+};
+
+// Overlaps, per worker, named by line (the plan request would name JSON positions instead).
+void check_overlaps(const std::vector<Worker>& workers, Errors& errors) {
   for (const Worker& w : workers) {
     std::vector<const Shift*> sorted;
     for (const Shift& s : w.shifts) sorted.push_back(&s);
@@ -372,9 +441,16 @@ CsvRoster parse_csv_roster(std::string_view text, const CsvRosterOptions& option
       if (!latest || s->end.unix_seconds > latest->end.unix_seconds) latest = s;
     }
   }
-  errors.throw_if_any();
+}
 
-  // The horizon: from the query, or around the shifts.
+struct Horizon {
+  Time start, end;
+  int fallback_offset = 0;  // for times written without an offset or zone: the earliest shift's
+};
+
+// The horizon from the query, or by default from 24 h before the earliest shift start to the latest
+// shift end. Too long a horizon is the query's fault when it set a bound, else the roster's.
+Horizon horizon_of(const std::vector<Worker>& workers, const Settings& settings) {
   const Shift* first = nullptr;
   const Shift* last = nullptr;
   for (const Worker& w : workers)
@@ -382,26 +458,33 @@ CsvRoster parse_csv_roster(std::string_view text, const CsvRosterOptions& option
       if (!first || s.start.unix_seconds < first->start.unix_seconds) first = &s;
       if (!last || s.end.unix_seconds > last->end.unix_seconds) last = &s;
     }
-  const int fallback_offset = first->start.written_offset.value_or(0);
-  const Time start = horizon_start ? *horizon_start
-                                   : Time{first->start.unix_seconds - kDefaultLeadSeconds, first->start.written_offset};
-  const Time end = horizon_end ? *horizon_end : Time{last->end.unix_seconds, last->end.written_offset};
-  const double days = (end.unix_seconds - start.unix_seconds) / kSecondsPerDay;
-  const std::string days_text = format_number(std::round(days * 100.0) / 100.0);
-  if (end.unix_seconds <= start.unix_seconds) {
+  const std::optional<Time>& query_start = settings.horizon_start;
+  const std::optional<Time>& query_end = settings.horizon_end;
+  const Horizon h{query_start ? *query_start
+                              : Time{first->start.unix_seconds - kDefaultLeadSeconds, first->start.written_offset},
+                  query_end ? *query_end : Time{last->end.unix_seconds, last->end.written_offset},
+                  first->start.written_offset.value_or(0)};
+  if (h.end.unix_seconds <= h.start.unix_seconds) {
     // Only with one bound from the query.
-    throw InvalidQueryParameter(horizon_start ? "horizon_start" : "horizon_end",
-                                horizon_start ? "must be before the roster's last shift end"
-                                              : "must be after the roster's first shift start - 24 h");
+    throw InvalidQueryParameter(query_start ? "horizon_start" : "horizon_end",
+                                query_start ? "must be before the roster's last shift end"
+                                            : "must be after the roster's first shift start - 24 h");
   }
+  const double days = (h.end.unix_seconds - h.start.unix_seconds) / kSecondsPerDay;
   if (days > kMaxHorizonDays) {
-    const std::string detail = "the horizon is " + days_text + " days long; at most " +
-                               format_number(kMaxHorizonDays) + " days are allowed";
-    if (horizon_start || horizon_end) throw InvalidQueryParameter(horizon_end ? "horizon_end" : "horizon_start", detail);
+    const std::string detail = "the horizon is " + format_number(std::round(days * 100.0) / 100.0) +
+                               " days long; at most " + format_number(kMaxHorizonDays) + " days are allowed";
+    if (query_start || query_end) throw InvalidQueryParameter(query_end ? "horizon_end" : "horizon_start", detail);
     throw InvalidRequest({{"/csv", detail + " (the default horizon runs from 24 h before the first shift to the "
                                             "end of the last; split the roster)"}});
   }
+  return h;
+}
 
+// The plan request, and where each of its parts came from in the CSV (most specific first, as
+// CsvRoster::translate expects).
+CsvRoster plan_request_of(const std::vector<Worker>& workers, const Settings& settings, const Horizon& horizon) {
+  const auto time_text = [&](const Time& t) { return written(t, settings.zone, horizon.fallback_offset); };
   CsvRoster out;
   json list = json::array();
   for (std::size_t i = 0; i < workers.size(); ++i) {
@@ -410,7 +493,7 @@ CsvRoster parse_csv_roster(std::string_view text, const CsvRosterOptions& option
     json shifts = json::array();
     for (std::size_t j = 0; j < w.shifts.size(); ++j) {
       const Shift& s = w.shifts[j];
-      shifts.push_back({{"start", written(s.start, zone, fallback_offset)}, {"end", written(s.end, zone, fallback_offset)}});
+      shifts.push_back({{"start", time_text(s.start)}, {"end", time_text(s.end)}});
       out.origins.push_back({pointer_append(pointer_append(wp, "shifts"), j), line_pointer(s.line)});
     }
     out.origins.push_back({pointer_append(wp, "shifts"), field_pointer(w.first_line, "worker")});
@@ -419,11 +502,36 @@ CsvRoster parse_csv_roster(std::string_view text, const CsvRosterOptions& option
     list.push_back({{"id", w.id}, {"shifts", std::move(shifts)}});
   }
   out.origins.push_back({"/workers", "/csv"});
-  out.request = {{"objective", objective},
-                 {"horizon", {{"start", written(start, zone, fallback_offset)}, {"end", written(end, zone, fallback_offset)}}},
+  out.request = {{"objective", settings.objective},
+                 {"horizon", {{"start", time_text(horizon.start)}, {"end", time_text(horizon.end)}}},
                  {"workers", std::move(list)}};
-  if (zone) out.request["timezone"] = zone->zone_name();
+  if (settings.zone) out.request["timezone"] = settings.zone->zone_name();
   return out;
+}
+
+}  // namespace
+
+// The body's errors are collected, not thrown one by one, so that one response names every bad
+// row; reading stops early only where nothing further could be checked (no records, no usable
+// header), and the horizon is checked only for a roster without errors.
+CsvRoster parse_csv_roster(std::string_view text, const CsvRosterOptions& options) {
+  const Settings settings = read_settings(options);
+  Errors errors;
+  const std::vector<Record> records = RecordReader(text, errors).read_all();
+  if (records.empty()) {
+    errors.add("/csv", "holds no records; expected the header worker,start,end and one row per shift");
+    errors.throw_if_any();
+  }
+  const Columns columns = read_header(records.front(), errors);
+  if (records.size() == 1) errors.add("/csv", "has a header but no shifts; expected one row per shift");
+  WorkerList workers;
+  for (std::size_t r = 1; r < records.size(); ++r) {
+    if (records[r].bad) continue;  // its syntax error is reported already
+    if (const std::optional<Row> row = read_row(records[r], columns, settings.zone, errors)) workers.add(*row, errors);
+  }
+  check_overlaps(workers.workers(), errors);
+  errors.throw_if_any();
+  return plan_request_of(workers.workers(), settings, horizon_of(workers.workers(), settings));
 }
 
 }  // namespace vigil::api
