@@ -240,7 +240,27 @@ class Runner {
   SimulationResult run(const FullPrState& initial, FullPrState* final_state);
 
  private:
-  bool fail(SimulationResult& res, const std::string& what, int flag);
+  // One segment's integration up to its end or to a mode-changing root.
+  struct Advance {
+    bool ok = false;    // false: the solver failed (the result says why)
+    bool root = false;  // stopped at a root, not at the segment end
+    double t = 0.0;     // where it stopped
+  };
+
+  bool plan_samples();
+  bool create_solver();
+  bool configure_solver();
+  std::vector<double> segment_boundaries() const;
+  bool integrate(const std::vector<double>& boundaries);
+  bool run_segment(double a, double b);
+  Advance advance(double t, double b, bool shift);
+  void emit_samples_through(double t);
+  void emit_step_samples(double tret, bool ordinary_step);
+  bool roots_stalled(double t);
+  void switch_mode_at_root(double t, bool required);
+  void finish(bool ok, FullPrState* final_state);
+
+  bool fail(const std::string& what, int flag);
   bool reinit(double t);
   void collect_counters();
   void emit_sample(double ts, const double* y);
@@ -256,6 +276,10 @@ class Runner {
   PrModel model_;
   SegmentData data_;
   Cvode cv_;
+  double horizon_ = 0.0;  // [h], the scenario's duration (at least 0)
+  double start_[kNy] = {};
+  // The current state: start_ until the solver exists, then CVODE's own vector.
+  double* y_ = start_;
 
   // Accumulated output.
   TraceBuilder* trace_ = nullptr;
@@ -264,12 +288,15 @@ class Runner {
   double sleep_start_ = NAN;
   double min_shift_alertness_ = std::numeric_limits<double>::infinity();
   long steps_ = 0, rhs_ = 0, jacs_ = 0;
+  // Roots found at (nearly) the same instant in a row, and the time of the last one.
+  int stalled_roots_ = 0;
+  double last_root_t_ = -1.0;
 };
 
-bool Runner::fail(SimulationResult& res, const std::string& what, int flag) {
-  res.status = SimulationStatus::kSolverFailure;
-  res.message = "full PR: " + what + " failed (" + CVodeGetReturnFlagName(flag) + ")";
-  if (!cv_.last_error.empty()) res.message += ": " + cv_.last_error;
+bool Runner::fail(const std::string& what, int flag) {
+  res_->status = SimulationStatus::kSolverFailure;
+  res_->message = "full PR: " + what + " failed (" + CVodeGetReturnFlagName(flag) + ")";
+  if (!cv_.last_error.empty()) res_->message += ": " + cv_.last_error;
   return false;
 }
 
@@ -369,52 +396,38 @@ void Runner::require_wake(double t, double* y) {
   set_asleep(false, t);
 }
 
+// The run is a chain of steps, each false on failure (the result then holds the reason): the
+// sample grid, the solver, then the segments between breakpoints. The summary is written either way.
 SimulationResult Runner::run(const FullPrState& initial, FullPrState* final_state) {
   SimulationResult res;
   res.model = ModelKind::kFullPr;
   res_ = &res;
   TraceBuilder tb(ModelKind::kFullPr, model_.pr, model_.levels);
   trace_ = &tb;
-  const double T = std::max(0.0, sc_.duration_hours);
-  const double dt_out = opt_.output_step_hours;
+  horizon_ = std::max(0.0, sc_.duration_hours);
+  const double y0[kNy] = {initial.x, initial.xc, initial.n, initial.Vm, initial.Vv, initial.H, 0.0};
+  std::copy(y0, y0 + kNy, start_);
+  const bool ok = plan_samples() && create_solver() && configure_solver() && integrate(segment_boundaries());
+  finish(ok, final_state);
+  return res;
+}
 
-  auto finish = [&](bool ok, const double* y) {
-    if (final_state) *final_state = {y[kX], y[kXc], y[kN], y[kVm], y[kVv], y[kH]};
-    Summary& s = res.summary;
-    s.model_steps = static_cast<int>(steps_);
-    s.rhs_evaluations = rhs_;
-    s.jacobian_evaluations = jacs_;
-    if (!ok) return;
-    if (!std::isnan(sleep_start_) && T > sleep_start_) res.sleep_episodes.push_back({sleep_start_, T});
-    s.sleep_episodes = static_cast<int>(res.sleep_episodes.size());
-    s.sleep_hours = 0.0;
-    for (const SleepEpisode& e : res.sleep_episodes) s.sleep_hours += e.end - e.start;
-    s.shift_hours = 0.0;
-    for (const Interval& iv : sc_.shifts)
-      s.shift_hours += std::max(0.0, std::min(iv.end, T) - std::max(iv.start, 0.0));
-    const bool any_shift = s.shift_hours > 0.0;
-    s.mean_alertness_on_shift = any_shift ? s.shift_alertness / s.shift_hours : NAN;
-    s.min_alertness_on_shift =
-        any_shift && std::isfinite(min_shift_alertness_) ? min_shift_alertness_ : NAN;
-    if (record_) res.trace = tb.finish();
-  };
-
-  double y0[kNy] = {initial.x, initial.xc, initial.n, initial.Vm, initial.Vv, initial.H, 0.0};
-  if (!(dt_out > 0.0) || !std::isfinite(T)) {
-    res.status = SimulationStatus::kSolverFailure;
-    res.message = "full PR: output_step_hours must be positive and the horizon finite";
-    finish(false, y0);
-    return res;
+bool Runner::plan_samples() {
+  if (!(opt_.output_step_hours > 0.0) || !std::isfinite(horizon_)) {
+    res_->status = SimulationStatus::kSolverFailure;
+    res_->message = "full PR: output_step_hours must be positive and the horizon finite";
+    return false;
   }
-  n_samples_ = static_cast<long>(std::floor(T / dt_out + 1e-9)) + 1;
+  n_samples_ = static_cast<long>(std::floor(horizon_ / opt_.output_step_hours + 1e-9)) + 1;
+  return true;
+}
 
-  // --- CVODE setup ---
-  int flag = SUNContext_Create(nullptr, &cv_.ctx);
-  if (flag != 0) {
-    res.status = SimulationStatus::kSolverFailure;
-    res.message = "full PR: SUNContext_Create failed";
-    finish(false, y0);
-    return res;
+// Allocates the SUNDIALS objects and loads the start state and absolute tolerances.
+bool Runner::create_solver() {
+  if (SUNContext_Create(nullptr, &cv_.ctx) != 0) {
+    res_->status = SimulationStatus::kSolverFailure;
+    res_->message = "full PR: SUNContext_Create failed";
+    return false;
   }
   cv_.y = N_VNew_Serial(kNy, cv_.ctx);
   cv_.atol = N_VNew_Serial(kNy, cv_.ctx);
@@ -423,24 +436,22 @@ SimulationResult Runner::run(const FullPrState& initial, FullPrState* final_stat
   if (cv_.y) cv_.LS = SUNLinSol_Dense(cv_.y, cv_.A, cv_.ctx);
   cv_.mem = CVodeCreate(CV_BDF, cv_.ctx);
   if (!cv_.y || !cv_.atol || !cv_.tmp || !cv_.A || !cv_.LS || !cv_.mem) {
-    res.status = SimulationStatus::kSolverFailure;
-    res.message = "full PR: could not allocate the CVODE solver";
-    finish(false, y0);
-    return res;
+    res_->status = SimulationStatus::kSolverFailure;
+    res_->message = "full PR: could not allocate the CVODE solver";
+    return false;
   }
-  double* y = N_VGetArrayPointer(cv_.y);
-  double* ytmp = N_VGetArrayPointer(cv_.tmp);
-  std::copy(y0, y0 + kNy, y);
+  y_ = N_VGetArrayPointer(cv_.y);
+  std::copy(start_, start_ + kNy, y_);
   double* atol = N_VGetArrayPointer(cv_.atol);
   for (int i = 0; i < kNs; ++i) atol[i] = opt_.cvode_atol;
   atol[kQuad] = std::max(kQuadAtol, opt_.cvode_atol);
+  return true;
+}
 
+bool Runner::configure_solver() {
   CVodeSetErrHandlerFn(cv_.mem, cv_error_handler, &cv_.last_error);
-  if ((flag = CVodeInit(cv_.mem, cv_rhs, 0.0, cv_.y)) != CV_SUCCESS) {
-    fail(res, "CVodeInit", flag);
-    finish(false, y);
-    return res;
-  }
+  int flag = CVodeInit(cv_.mem, cv_rhs, 0.0, cv_.y);
+  if (flag != CV_SUCCESS) return fail("CVodeInit", flag);
   if ((flag = CVodeSVtolerances(cv_.mem, opt_.cvode_rtol, cv_.atol)) != CV_SUCCESS ||
       (flag = CVodeSetUserData(cv_.mem, &data_)) != CV_SUCCESS ||
       (flag = CVodeSetLinearSolver(cv_.mem, cv_.LS, cv_.A)) != CV_SUCCESS ||
@@ -448,13 +459,15 @@ SimulationResult Runner::run(const FullPrState& initial, FullPrState* final_stat
       (flag = CVodeRootInit(cv_.mem, 2, cv_roots)) != CV_SUCCESS ||
       (flag = CVodeSetMaxStep(cv_.mem, kMaxStep)) != CV_SUCCESS ||
       (flag = CVodeSetMaxNumSteps(cv_.mem, 100000)) != CV_SUCCESS ||
-      (flag = CVodeSetNoInactiveRootWarn(cv_.mem)) != CV_SUCCESS) {
-    fail(res, "CVODE setup", flag);
-    finish(false, y);
-    return res;
-  }
+      (flag = CVodeSetNoInactiveRootWarn(cv_.mem)) != CV_SUCCESS)
+    return fail("CVODE setup", flag);
+  return true;
+}
 
-  // --- breakpoints: light switches and overrides, shifts, sleep opportunities ---
+// Breakpoints: light switches and overrides, shifts, sleep opportunities; sorted, merged within
+// kTimeEps, from 0 to exactly the horizon's end.
+std::vector<double> Runner::segment_boundaries() const {
+  const double T = horizon_;
   std::vector<double> bp = {0.0, T};
   if (sc_.clock_changes.empty()) {
     add_daily_breakpoints(sc_.habitual_light, sc_.clock_hour_at_start, T, bp);
@@ -476,104 +489,144 @@ SimulationResult Runner::run(const FullPrState& initial, FullPrState* final_stat
     if (pieces.empty() || t - pieces.back() > kTimeEps) pieces.push_back(t);
   if (pieces.size() == 1) pieces.push_back(T);  // (almost) empty horizon: one short segment
   else pieces.back() = T;  // the last breakpoint within eps of T *is* T
+  return pieces;
+}
 
-  data_.beta = y[kVm] < model_.pr.Vm_th ? 1 : 0;
+bool Runner::integrate(const std::vector<double>& boundaries) {
+  data_.beta = y_[kVm] < model_.pr.Vm_th ? 1 : 0;
   data_.forced = false;
   if (data_.beta) sleep_start_ = 0.0;
-  if (record_ && opt_.keep_dense) step_end(0.0, y, false);  // dense trajectory starts at t = 0
+  if (record_ && opt_.keep_dense) step_end(0.0, y_, false);  // dense trajectory starts at t = 0
+  for (size_t p = 0; p + 1 < boundaries.size(); ++p)
+    if (!run_segment(boundaries[p], boundaries[p + 1])) return false;
+  emit_samples_through(horizon_);
+  return true;
+}
 
-  double t = 0.0;
-  double last_root_t = -1.0;
-  int stalled_roots = 0;
-  for (size_t p = 0; p + 1 < pieces.size(); ++p) {
-    const double a = pieces[p];
-    const double b = pieces[p + 1];
-    const double mid = 0.5 * (a + b);
-    const bool shift = sc_.in_shift(mid);
-    const bool required = shift || (sc_.sleep && !in_episode(mid));
-    data_.alpha_I = model_.circ.alpha(sc_.lux_at(mid));
-    data_.required = required;
-    t = a;
-    if (!required) data_.forced = false;  // V_m, V_v continue freely from the clamped values
-    if (required) require_wake(t, y);
+// Light and required wake are constant on [a, b]; the segment is integrated in pieces that end at
+// the roots where the mode (sleep state, forced wake) changes.
+bool Runner::run_segment(double a, double b) {
+  const double mid = 0.5 * (a + b);
+  const bool shift = sc_.in_shift(mid);
+  const bool required = shift || (sc_.sleep && !in_episode(mid));
+  data_.alpha_I = model_.circ.alpha(sc_.lux_at(mid));
+  data_.required = required;
+  double t = a;
+  if (!required) data_.forced = false;  // V_m, V_v continue freely from the clamped values
+  if (required) require_wake(t, y_);
+  while (true) {
+    // Samples at the segment start see the state after any mode change made there.
+    emit_samples_through(t);
+    if (b - t <= kTimeEps) return true;
+    const Advance step = advance(t, b, shift);
+    if (!step.ok) return false;
+    if (!step.root) return true;  // samples at b belong to the next segment
+    t = step.t;
+    if (roots_stalled(t)) {
+      res_->status = SimulationStatus::kSolverFailure;
+      res_->message = "full PR: sleep/wake events chatter at t = " + std::to_string(t) + " h";
+      return false;
+    }
+    switch_mode_at_root(t, required);
+  }
+}
 
-    while (true) {
-      // Samples at the segment start see the state after any mode change made there.
-      while (next_sample_ < n_samples_ && next_sample_ * dt_out <= t + kTimeEps)
-        emit_sample(next_sample_++ * dt_out, y);
-      if (b - t <= kTimeEps) break;
-      if (!reinit(t)) {
-        fail(res, "CVodeReInit", CV_ILL_INPUT);
-        finish(false, y);
-        return res;
-      }
-      if ((flag = CVodeSetStopTime(cv_.mem, b)) != CV_SUCCESS) {
-        fail(res, "CVodeSetStopTime", flag);
-        finish(false, y);
-        return res;
-      }
-      bool root = false;
-      double tret = t;
-      while (true) {
-        flag = CVode(cv_.mem, b, cv_.y, &tret, CV_ONE_STEP);
-        if (flag < 0) {
-          collect_counters();
-          fail(res, "CVode at t = " + std::to_string(tret) + " h", flag);
-          finish(false, y);
-          return res;
-        }
-        // Samples inside the step just taken come from CVODE's interpolant. One that falls on a
-        // root or the segment end belongs to the next segment, which starts after the mode
-        // change made there.
-        const bool ordinary = flag == CV_SUCCESS;
-        while (next_sample_ < n_samples_ &&
-               (ordinary ? next_sample_ * dt_out <= tret : next_sample_ * dt_out < tret - kTimeEps)) {
-          const double ts = std::min(next_sample_ * dt_out, tret);
-          if (CVodeGetDky(cv_.mem, ts, 0, cv_.tmp) != CV_SUCCESS) std::copy(y, y + kNy, ytmp);
-          emit_sample(ts, ytmp);
-          ++next_sample_;
-        }
-        step_end(tret, y, shift);
-        if (flag == CV_ROOT_RETURN) {
-          root = true;
-          break;
-        }
-        if (flag == CV_TSTOP_RETURN || tret >= b - kTimeEps) break;
-      }
+// CVODE steps from t toward b, one at a time, sampling inside each step, until b or a root. The
+// alertness integral of the piece is added to the summary.
+Runner::Advance Runner::advance(double t, double b, bool shift) {
+  if (!reinit(t)) return {fail("CVodeReInit", CV_ILL_INPUT)};
+  int flag = CVodeSetStopTime(cv_.mem, b);
+  if (flag != CV_SUCCESS) return {fail("CVodeSetStopTime", flag)};
+  bool root = false;
+  double tret = t;
+  while (true) {
+    flag = CVode(cv_.mem, b, cv_.y, &tret, CV_ONE_STEP);
+    if (flag < 0) {
       collect_counters();
-      res.summary.cumulative_alertness += y[kQuad];
-      if (shift) res.summary.shift_alertness += y[kQuad];
-      t = root ? tret : b;
-      if (!root) break;
-      // Mode switches that keep re-triggering at the same instant would never let time advance.
-      stalled_roots = tret - last_root_t < kTimeEps ? stalled_roots + 1 : 0;
-      last_root_t = tret;
-      if (stalled_roots > 10) {
-        res.status = SimulationStatus::kSolverFailure;
-        res.message = "full PR: sleep/wake events chatter at t = " + std::to_string(tret) + " h";
-        finish(false, y);
-        return res;
-      }
+      return {fail("CVode at t = " + std::to_string(tret) + " h", flag)};
+    }
+    emit_step_samples(tret, flag == CV_SUCCESS);
+    step_end(tret, y_, shift);
+    if (flag == CV_ROOT_RETURN) {
+      root = true;
+      break;
+    }
+    if (flag == CV_TSTOP_RETURN || tret >= b - kTimeEps) break;
+  }
+  collect_counters();
+  res_->summary.cumulative_alertness += y_[kQuad];
+  if (shift) res_->summary.shift_alertness += y_[kQuad];
+  return {true, root, tret};
+}
 
-      int found[2] = {0, 0};
-      CVodeGetRootInfo(cv_.mem, found);
-      if (found[0] != 0) {
-        if (required) {
-          require_wake(t, y);  // a lapse into sleep is not allowed while wake is required
-        } else {
-          set_asleep(found[0] < 0, t);
-        }
-      }
-      if (found[1] != 0 && required) {
-        if (!data_.forced && found[1] > 0) enter_forced(y);
-        else if (data_.forced && found[1] < 0) data_.forced = false;
-      }
+// The samples due by t (within kTimeEps), from the current state.
+void Runner::emit_samples_through(double t) {
+  const double dt_out = opt_.output_step_hours;
+  while (next_sample_ < n_samples_ && next_sample_ * dt_out <= t + kTimeEps)
+    emit_sample(next_sample_++ * dt_out, y_);
+}
+
+// Samples inside the step just taken come from CVODE's interpolant. One that falls on a root or the
+// segment end (an extraordinary step end) belongs to the next segment, which starts after the mode
+// change made there.
+void Runner::emit_step_samples(double tret, bool ordinary_step) {
+  const double dt_out = opt_.output_step_hours;
+  double* ytmp = N_VGetArrayPointer(cv_.tmp);
+  while (next_sample_ < n_samples_ &&
+         (ordinary_step ? next_sample_ * dt_out <= tret : next_sample_ * dt_out < tret - kTimeEps)) {
+    const double ts = std::min(next_sample_ * dt_out, tret);
+    if (CVodeGetDky(cv_.mem, ts, 0, cv_.tmp) != CV_SUCCESS) std::copy(y_, y_ + kNy, ytmp);
+    emit_sample(ts, ytmp);
+    ++next_sample_;
+  }
+}
+
+// Mode switches that keep re-triggering at the same instant would never let time advance.
+bool Runner::roots_stalled(double t) {
+  stalled_roots_ = t - last_root_t_ < kTimeEps ? stalled_roots_ + 1 : 0;
+  last_root_t_ = t;
+  return stalled_roots_ > 10;
+}
+
+void Runner::switch_mode_at_root(double t, bool required) {
+  int found[2] = {0, 0};
+  CVodeGetRootInfo(cv_.mem, found);
+  if (found[0] != 0) {
+    if (required) {
+      require_wake(t, y_);  // a lapse into sleep is not allowed while wake is required
+    } else {
+      set_asleep(found[0] < 0, t);
     }
   }
-  while (next_sample_ < n_samples_ && next_sample_ * dt_out <= T + kTimeEps)
-    emit_sample(next_sample_++ * dt_out, y);
-  finish(true, y);
-  return res;
+  if (found[1] != 0 && required) {
+    if (!data_.forced && found[1] > 0) enter_forced(y_);
+    else if (data_.forced && found[1] < 0) data_.forced = false;
+  }
+}
+
+// The final state (on failure: the last one reached) and the counters always; the sleep episodes,
+// the summary and the trace only for a complete run.
+void Runner::finish(bool ok, FullPrState* final_state) {
+  const double* y = y_;
+  if (final_state) *final_state = {y[kX], y[kXc], y[kN], y[kVm], y[kVv], y[kH]};
+  Summary& s = res_->summary;
+  s.model_steps = static_cast<int>(steps_);
+  s.rhs_evaluations = rhs_;
+  s.jacobian_evaluations = jacs_;
+  if (!ok) return;
+  const double T = horizon_;
+  if (!std::isnan(sleep_start_) && T > sleep_start_) res_->sleep_episodes.push_back({sleep_start_, T});
+  s.sleep_episodes = static_cast<int>(res_->sleep_episodes.size());
+  s.sleep_hours = 0.0;
+  for (const SleepEpisode& e : res_->sleep_episodes) s.sleep_hours += e.end - e.start;
+  s.shift_hours = 0.0;
+  for (const Interval& iv : sc_.shifts)
+    s.shift_hours += std::max(0.0, std::min(iv.end, T) - std::max(iv.start, 0.0));
+  const bool any_shift = s.shift_hours > 0.0;
+  s.mean_alertness_on_shift = any_shift ? s.shift_alertness / s.shift_hours : NAN;
+  s.min_alertness_on_shift =
+      any_shift && std::isfinite(min_shift_alertness_) ? min_shift_alertness_ : NAN;
+  if (record_) res_->trace = trace_->finish();
 }
 
 // A state near the periodic solution under the reference light at 06:00 (asleep, shortly before
