@@ -137,6 +137,30 @@ TEST_CASE("parse_csv_roster names bad query parameters", "[api][csv]") {
   CHECK_THAT(parameter_of(o), Catch::Contains("missing UTC offset"));
 }
 
+TEST_CASE("csv_roster_options reads the four query parameters and refuses any other", "[api][csv]") {
+  using vigil::api::csv_roster_options;
+  CHECK_FALSE(csv_roster_options({}).objective.has_value());
+  const CsvRosterOptions o = csv_roster_options({{"objective", "cumulative_alertness"},
+                                                 {"timezone", "Europe/Berlin"},
+                                                 {"horizon_start", "2026-03-02T08:00:00+01:00"},
+                                                 {"horizon_end", "2026-03-05+08:00"}});
+  CHECK(o.objective == "cumulative_alertness");
+  CHECK(o.timezone == "Europe/Berlin");
+  CHECK(o.horizon_start == "2026-03-02T08:00:00+01:00");  // a '+' after the time is an offset's sign
+  CHECK(o.horizon_end == "2026-03-05 08:00");             // a form-encoded space between date and time
+  // Only the horizon's times read that '+' as a space; other values are kept as received (and
+  // checked later, by parse_csv_roster).
+  CHECK(csv_roster_options({{"timezone", "2026-03-05+08:00"}}).timezone == "2026-03-05+08:00");
+  try {
+    csv_roster_options({{"objective", "shift_alertness"}, {"method", "default"}});
+    FAIL("an unknown parameter was accepted");
+  } catch (const InvalidQueryParameter& e) {
+    CHECK(e.parameter() == "method");
+    CHECK(std::string(e.what()) ==
+          "is not a parameter of a text/csv roster (objective, timezone, horizon_start, horizon_end)");
+  }
+}
+
 TEST_CASE("parse_csv_roster points errors at CSV lines and columns", "[api][csv]") {
   const std::string csv =
       "worker,start,end\n"                                                  // 1
