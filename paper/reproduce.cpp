@@ -255,7 +255,9 @@ struct ThreeNightsPlans {
 };
 
 ThreeNightsPlans plan_three_nights() {
-  ThreeNightsPlans n{paper::three_nights(true), paper::three_nights(false), {}, {}, {}, {}};
+  ThreeNightsPlans n;
+  n.naps = paper::three_nights(true);
+  n.no_naps = paper::three_nights(false);
   n.naps_default = plan(n.naps, PlanMethod::kDefault);
   n.naps_gd = plan(n.naps, PlanMethod::kGradientDescent);
   n.no_naps_default = plan(n.no_naps, PlanMethod::kDefault);
@@ -502,7 +504,7 @@ void print_rows_below_paper(std::ostream& out, const OptimizationPlans& p) {
   for (const std::string& w : why) out << "  - " << w << "\n";
 }
 
-// The default plans' sleep episodes, in clock times.
+// The plans' sleep episodes in the objective window, in clock times, with the best starts.
 void print_plan_notes(std::ostream& out, const OptimizationPlans& p) {
   const ThreeNightsPlans& n = p.nights;
   const CumulativePlans& cn = p.cumulative_nights;
