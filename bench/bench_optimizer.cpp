@@ -4,10 +4,11 @@
 //   (b) median wall time of one three-night plan on one core (target: <= 50 ms);
 //   (c) cost against horizon length: night-shift rosters of 3, 7, 14 and 28 days (target: close to
 //       linear in the number of days);
-//   (d) cost in evaluation-equivalents (plan wall time over one forward+adjoint run at the same
-//       horizon; goal for the default: <= 100) and the default's gain over the spontaneous
-//       baseline against the thorough method's, on those rosters and the roster families.
-// Times are wall-clock medians of repeated runs after a warm-up. The entrained start state is
+//   (d) cost in evaluation-equivalents (plan CPU time over one forward+adjoint run's at the same
+//       horizon, both of this thread, so that the ratio does not depend on the machine's load; goal
+//       for the default: <= 100) and the default's gain over the spontaneous baseline against the
+//       thorough method's, on those rosters and the roster families.
+// Other times are wall-clock medians of repeated runs after a warm-up. The entrained start state is
 // memoized in-process (core/internal/entrainment.h), so every timed run after the warm-up reuses it: the
 // figures are the optimizer's, not the entrainment's (~25 ms once per habitual light and clock).
 // Run on one core: taskset -c 1 build/bench/vigil_optimizer_bench
@@ -15,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <random>
 #include <string>
 #include <vector>
@@ -35,6 +37,13 @@ double median(std::vector<double> v) {
 }
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// CPU time of this thread [s], the clock of evaluation_seconds().
+double thread_cpu_seconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 // One run with its progress recorded: (seconds since the call, best objective so far) after every
 // iteration. The objective in the callback is the one optimized (0.25 h RK4 step).
@@ -180,11 +189,12 @@ void horizon_scaling() {
               "    forward+adjoint run of the model; the iteration budget (max_total_iterations) is fixed.\n");
 }
 
-// A plan's cost in evaluation-equivalents (its wall time over one forward + adjoint run at the
-// same horizon, measured right before it) and its gain over the spontaneous baseline.
+// A plan's cost in evaluation-equivalents (its CPU time over one forward + adjoint run's at the
+// same horizon, measured right before it), its wall time and its gain over the spontaneous
+// baseline.
 struct Measured {
   double equivalents = 0.0;
-  double ms = 0.0;
+  double ms = 0.0;  // wall time
   double objective = 0.0;
   double gain = 0.0;
 };
@@ -198,10 +208,10 @@ Measured measure(const PlanProblem& p, PlanMethod method, int runs) {
   for (int rep = 0; rep < runs; ++rep) {
     const double unit = evaluation_seconds(p, o);
     const Clock::time_point t0 = Clock::now();
+    const double cpu0 = thread_cpu_seconds();
     out = optimize_plan(p, o);
-    const double wall = since(t0);
-    eq.push_back(wall / unit);
-    ms.push_back(1e3 * wall);
+    eq.push_back((thread_cpu_seconds() - cpu0) / unit);
+    ms.push_back(1e3 * since(t0));
   }
   return {median(eq), median(ms), out.metrics.objective, out.metrics.objective - spontaneous};
 }
@@ -210,8 +220,8 @@ Measured measure(const PlanProblem& p, PlanMethod method, int runs) {
 // of 3, 7, 14 and 28 days, and the roster families of paper/roster_families.h (seeded as in
 // tests/core/plan_families_test.cpp).
 void evaluation_equivalents() {
-  std::printf("\n(d) evaluation-equivalents per plan (plan wall time / one forward+adjoint run at the same\n"
-              "    horizon, medians) and objective; gain = objective - spontaneous baseline's\n");
+  std::printf("\n(d) evaluation-equivalents per plan (plan CPU time / one forward+adjoint run's at the same\n"
+              "    horizon, medians; ms: wall time) and objective; gain = objective - spontaneous baseline's\n");
   std::printf("%-18s %8s | %9s %9s %10s %10s | %9s %9s %10s %10s\n", "roster", "eval ms", "def. eq",
               "def. ms", "def. J", "def. gain", "thr. eq", "thr. ms", "thr. J", "thr. gain");
   auto row = [](const std::string& name, const PlanProblem& p, int runs) {

@@ -84,10 +84,12 @@ struct PlanOutcome {
 
 PlanOutcome optimize_plan(const PlanProblem& problem, const PlanOptimizerOptions& options = {});
 
-// The optimizer's unit of cost: the wall time [s] of one forward + adjoint run of the model on
-// `problem` at options.optimization_step_hours (median of `repetitions`). A plan's wall time
-// divided by it ("evaluation-equivalents") compares optimizer costs across horizons and machine
-// loads.
+// The optimizer's unit of cost: the CPU time [s] of the calling thread for one forward + adjoint
+// run of the model on `problem` at options.optimization_step_hours (median of `repetitions`). A
+// plan's CPU time divided by it ("evaluation-equivalents") compares optimizer costs across
+// horizons and machine loads. (CPU rather than wall time: on a loaded machine a run of a tenth of a
+// millisecond fits in one time slice while a plan spans hundreds, so wall-time ratios grow with
+// the load.)
 double evaluation_seconds(const PlanProblem& problem, const PlanOptimizerOptions& options = {},
                           int repetitions = 21);
 

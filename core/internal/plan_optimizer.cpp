@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <random>
 
@@ -600,10 +601,15 @@ double evaluation_seconds(const PlanProblem& p, const PlanOptimizerOptions& o, i
   TunableInput in = make_starts(ctx, o)[0].input;
   std::vector<double> z = problem.pack(in), grad(z.size());
   std::vector<double> seconds;
+  auto thread_cpu_seconds = [] {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  };
   for (int r = 0; r < std::max(1, repetitions); ++r) {
-    const Clock::time_point t0 = Clock::now();
+    const double t0 = thread_cpu_seconds();
     problem.value_and_gradient(z.data(), grad.data(), in);
-    seconds.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    seconds.push_back(thread_cpu_seconds() - t0);
   }
   std::nth_element(seconds.begin(), seconds.begin() + seconds.size() / 2, seconds.end());
   return seconds[seconds.size() / 2];
