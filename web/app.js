@@ -405,9 +405,13 @@
     try {
       const response = await api('/v1/plans/' + encodeURIComponent(id), {method: 'DELETE'});
       const doc = await response.json();
-      if (state.follow) state.follow.abort();
       showProgress(doc, 'DELETE');
-      setState('cancelled');
+      // A running plan stops at its optimizer's next iteration; when that takes longer than the
+      // server waits, the DELETE answers "running" and the stream being followed brings the end.
+      if (doc.status === 'cancelled') {
+        if (state.follow) state.follow.abort();
+        setState('cancelled');
+      }
     } catch (e) {
       // 409: it finished meanwhile; the follow-up shows how.
       if (!(e instanceof ApiError && e.status === 409)) showError(e, 'Cancelling plan ' + id);

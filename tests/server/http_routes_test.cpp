@@ -602,6 +602,11 @@ TEST_CASE("the plan service's refusals become problem documents", "[server][http
 
   const HttpResponse cancelled = f.respond("DELETE", "/v1/plans/" + running);
   CHECK(cancelled.status == 200);
+  // A running plan stops at its optimizer's next iteration: on a loaded machine that can take longer
+  // than the cancel waits, and the DELETE then answers while the plan still says "running".
+  for (int i = 0; i < 500 && f.plans.get(running)->status != vigil::server::PlanStatus::kCancelled; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  REQUIRE(f.plans.get(running)->status == vigil::server::PlanStatus::kCancelled);
   const HttpResponse again = f.respond("DELETE", "/v1/plans/" + running);
   CHECK(again.status == 409);
   CHECK(problem_of(again)["detail"] == "plan " + running +
