@@ -369,11 +369,13 @@ paths:
       summary: Cancel a queued or running plan.
       description: |
         A queued plan is cancelled at once; a running one stops at its optimizer's next iteration
-        (well within 200 ms). The record is kept with status `cancelled`.
+        (normally within 200 ms) and is kept with status `cancelled`. The server waits up to 200 ms
+        for that: should the optimizer take longer (a loaded machine), the answer's status is still
+        `running` and the `cancelled` record follows (watch it with `?wait=` or the event stream).
       security: [{}, {bearerAuth: []}]
       responses:
         '200':
-          description: Cancelled; the plan's status document.
+          description: Cancelled (or, see above, stopping); the plan's status document.
           headers:
             X-Request-Id: {$ref: '#/components/headers/XRequestId'}
           content:
@@ -878,8 +880,8 @@ components:
           description: >-
             default: the fast multi-start search. gradient_descent: the paper's projected gradient
             descent (slow; the reproduction baseline). thorough: a wider, slower search (every
-            sleep structure per free gap, random bang-bang light starts; tens of times the
-            default's cost), never below the default.
+            sleep structure per free gap, random bang-bang light starts; about 3-9 times the
+            default's time), never below the default.
         step_minutes: {type: number, exclusiveMinimum: 0, maximum: 1440, default: 10}
         timezone: {$ref: '#/components/schemas/TimeZone'}
         workers:

@@ -24,8 +24,8 @@ struct ServeConfig {
   // names it.
   std::uint16_t port = 8080;
 
-  // The threads that run plans; the workers of one roster are planned in parallel on them. 0 means
-  // one per core.
+  // The threads that run plans; the workers of one roster are planned in parallel on them. 0 (the
+  // default, when neither the flag nor its variable is given) means one per core.
   int workers = 0;
 
   // How many accepted plans may wait for a worker thread; a plan submitted beyond that is refused
@@ -39,7 +39,7 @@ struct ServeConfig {
   int io_threads = 1;
 
   // The threads that do the CPU work of requests: parsing and validating bodies, synchronous
-  // simulations. 0 means one per core.
+  // simulations. 0 (the default, when neither flag nor variable is given) means one per core.
   int request_threads = 0;
 
   // The seconds a client has to send a whole request, and to read each part of a response; also how

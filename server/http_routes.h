@@ -41,9 +41,10 @@ class Router {
   // event_stream_opening() and no events.
   Routed route(HttpRequest request) const;
 
-  // For `Expect: 100-continue`: the error response that `route` would give a request with a body
-  // to this method and target with this content type and Accept header, decided before the body
-  // is read; nullopt when the body is wanted.
+  // For `Expect: 100-continue`: the error response that the route table's checks (404, 405, 415,
+  // 406) give a request with a body to this method and target with this content type and Accept
+  // header, decided before the body is read; nullopt when the body is wanted. Authentication is
+  // not prechecked: a request without a valid key gets its 401 after the body.
   std::optional<HttpResponse> precheck(const std::string& method, const std::string& target,
                                        const std::string& content_type, const std::string& accept) const;
 

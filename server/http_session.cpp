@@ -1,9 +1,9 @@
 // One HTTP/1.1 connection, after the Boost.Beast "advanced server" example: the session runs on its
 // own strand, reads each request with a fresh parser (body and header limits set), with a deadline
 // for the whole request (slow clients are dropped), answers `Expect: 100-continue`, keeps the
-// connection alive between requests, and never does CPU work: request bodies are parsed and
-// simulated on the request pool, plan long-polls and event streams wait on PlanService watches
-// and timers.
+// connection alive between requests, and leaves CPU work to the request pool (request bodies are
+// parsed and simulated there; status reads and listings, which only read the plan store, answer
+// on the I/O thread); plan long-polls and event streams wait on PlanService watches and timers.
 #include <algorithm>
 #include <array>
 #include <chrono>

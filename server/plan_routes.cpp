@@ -1,7 +1,8 @@
 // The /v1/plans resource: submitting (JSON or a text/csv roster), listing, status and long-polls,
 // cancelling, the result, one worker's plot and calendar, and the event stream. Each handler turns
 // the plan service's typed outcomes into responses; CPU work (parsing, validation, rendering,
-// waiting for a cancelled optimizer) goes to the request pool as DeferredWork.
+// waiting for a cancelled optimizer) goes to the request pool as DeferredWork. Status reads and
+// listings read the plan store on the I/O thread (short queries; see docs/operations.md).
 #include <algorithm>
 #include <cctype>
 #include <variant>

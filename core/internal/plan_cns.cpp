@@ -51,7 +51,7 @@
 // the 84 h; counted from the first shift's start (22:00 day 1) it is 31.99 h against the paper's
 // 31.91 h: the paper's figure appears to leave out the 10 h before the first shift, all natural
 // wake time for a schedule without sleep before that shift (D_v < 2.46 until the entrained onset
-// at 22:17). See tests/plan_cns_test.cpp.
+// at 22:17). See tests/core/plan_cns_test.cpp.
 #include <algorithm>
 #include <cmath>
 #include <limits>

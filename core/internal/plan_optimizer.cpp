@@ -602,8 +602,8 @@ double evaluation_seconds(const PlanProblem& p, const PlanOptimizerOptions& o, i
   std::vector<double> z = problem.pack(in), grad(z.size());
   std::vector<double> seconds;
   auto thread_cpu_seconds = [] {
-    timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    timespec ts{};
+    if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0.0;
     return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
   };
   for (int r = 0; r < std::max(1, repetitions); ++r) {
