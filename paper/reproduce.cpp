@@ -320,15 +320,20 @@ CumulativePlans plan_cumulative(const PlanProblem& problem, const PlanSchedule& 
           plan(problem, PlanMethod::kGradientDescent)};
 }
 
+// A cumulative scenario's baseline against the paper's "before" (printed with `paper_digits`),
+// then both methods' plans against the paper's "after".
+void add_cumulative_rows(std::vector<Row>& rows, const std::string& scenario, const std::string& baseline,
+                         double paper_before, int paper_digits, double paper_after, const CumulativePlans& c) {
+  rows.push_back(baseline_row(scenario + ": " + baseline, paper_before, paper_digits, c.baseline.objective));
+  rows.push_back(versus_row(scenario + ": optimized (default)", paper_after, c.by_default.metrics.objective));
+  rows.push_back(versus_row(scenario + ": optimized (gradient_descent)", paper_after, c.by_gd.metrics.objective));
+}
+
 // Cumulative, no shifts, 84 h from 12:00, against the spontaneous baseline.
 void add_cumulative_entrained_rows(std::vector<Row>& rows, const CumulativePlans& c) {
   using namespace paper;
-  rows.push_back(baseline_row("cumulative, 84 h, no shifts: spontaneous baseline", kCumulativeEntrainedBefore, 2,
-                              c.baseline.objective));
-  rows.push_back(versus_row("cumulative, 84 h, no shifts: optimized (default)", kCumulativeEntrainedAfter,
-                            c.by_default.metrics.objective));
-  rows.push_back(versus_row("cumulative, 84 h, no shifts: optimized (gradient_descent)", kCumulativeEntrainedAfter,
-                            c.by_gd.metrics.objective));
+  add_cumulative_rows(rows, "cumulative, 84 h, no shifts", "spontaneous baseline", kCumulativeEntrainedBefore, 2,
+                      kCumulativeEntrainedAfter, c);
   const double gain = c.by_default.metrics.objective - c.baseline.objective;
   const double paper_gain = kCumulativeEntrainedAfter - kCumulativeEntrainedBefore;
   rows.push_back({"cumulative, 84 h, no shifts: gain over baseline (default)", num(paper_gain, 2), num(gain, 4),
@@ -342,12 +347,8 @@ std::string phase_text(double h) {
 // Cumulative, nights 22:00-06:00 on the first three nights, against the periodic guess.
 void add_cumulative_nights_rows(std::vector<Row>& rows, const CumulativePlans& c) {
   using namespace paper;
-  rows.push_back(baseline_row("cumulative, 3 nights 22-06: periodic guess", kCumulativeNightsBefore, 4,
-                              c.baseline.objective));
-  rows.push_back(versus_row("cumulative, 3 nights 22-06: optimized (default)", kCumulativeNightsAfter,
-                            c.by_default.metrics.objective));
-  rows.push_back(versus_row("cumulative, 3 nights 22-06: optimized (gradient_descent)", kCumulativeNightsAfter,
-                            c.by_gd.metrics.objective));
+  add_cumulative_rows(rows, "cumulative, 3 nights 22-06", "periodic guess", kCumulativeNightsBefore, 4,
+                      kCumulativeNightsAfter, c);
   const double phase_default = c.by_default.metrics.phase_shift_hours;
   const double phase_gd = c.by_gd.metrics.phase_shift_hours;
   rows.push_back({"cumulative, 3 nights 22-06: phase day 4 vs day 1 (default)", "delayed 3.1 h",

@@ -1,10 +1,8 @@
 // The PlanStore contract (server/plan_store.h), checked with the same cases against every store.
 // A new store joins by one line in kStores.
 #include <chrono>
-#include <filesystem>
 #include <functional>
 #include <memory>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -12,6 +10,7 @@
 
 #include "server/plan_store.h"
 #include "server/sqlite_plan_store.h"
+#include "tests/support/temp_dir.h"
 
 using nlohmann::json;
 using vigil::server::InMemoryPlanStore;
@@ -20,7 +19,6 @@ using vigil::server::PlanKey;
 using vigil::server::PlanRecord;
 using vigil::server::PlanStatus;
 using vigil::server::PlanStore;
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -39,21 +37,13 @@ class MemoryFixture : public StoreFixture {
 
 class SqliteFixture : public StoreFixture {
  public:
-  SqliteFixture() {
-    std::random_device rd;
-    dir_ = fs::temp_directory_path() / ("vigil-contract-" + std::to_string(rd()) + std::to_string(rd()));
-  }
-  ~SqliteFixture() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
   std::unique_ptr<PlanStore> open() override {
     // No retention: the cases' plans finished in the past, and must stay.
-    return std::make_unique<vigil::server::SqlitePlanStore>(dir_, std::chrono::seconds(0));
+    return std::make_unique<vigil::server::SqlitePlanStore>(dir_.path, std::chrono::seconds(0));
   }
 
  private:
-  fs::path dir_;
+  vigil::test::TempDir dir_{"vigil-contract-"};
 };
 
 struct StoreKind {

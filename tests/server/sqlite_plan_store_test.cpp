@@ -4,12 +4,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <string>
 
 #include <catch2/catch.hpp>
 
 #include "server/sqlite_plan_store.h"
+#include "tests/support/temp_dir.h"
 
 using nlohmann::json;
 using vigil::server::PlanRecord;
@@ -20,17 +20,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    std::random_device rd;
-    path = fs::temp_directory_path() / ("vigil-store-test-" + std::to_string(rd()) + std::to_string(rd()));
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
+struct TempDir : vigil::test::TempDir {
+  TempDir() : vigil::test::TempDir("vigil-store-test-") {}
 };
 
 PlanRecord record(int i, double created_at) {
