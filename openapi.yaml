@@ -1253,7 +1253,7 @@ components:
             converged: {type: boolean}
             termination: {type: string, enum: [converged, iteration_limit, cancelled]}
             seconds: {type: number}
-            structure: {type: string, description: "Which search produced the returned plan: its start (periodic guess, spontaneous sleep, latest sleep; \"+ latest sleep\" when the per-gap pass improved it), structure search (thorough), or spontaneous sleep at the final step."}
+            structure: {type: string, description: "Which search produced the returned plan: its start (periodic guess, spontaneous sleep, latest sleep; \"+ latest sleep\" when the per-gap pass improved it, \"+ light by gradient sign\" when the last pass did), structure search (thorough), or spontaneous sleep at the final step."}
         entrainment:
           type: object
           properties:

@@ -340,9 +340,13 @@ std::vector<NamedInput> successive_halving(Problem& problem, Search& search,
   for (size_t i = 0; i < starts.size(); ++i) pool.push_back({i, starts[i].input, -INFINITY, false});
   int budget = std::max(10, search.o.max_iterations_per_start / 8);
   *converged = true;
+  bool first_round = true;
   while (!pool.empty() && !search.should_stop()) {
     for (Candidate& c : pool) {
       if (search.should_stop()) break;
+      // A start whose local search met its tolerance stays where it is: a second run from the
+      // same point only spends evaluations (measured: ~15% of the default's on the bench rosters).
+      if (!first_round && c.converged) continue;
       const double before = search.best;
       search.begin_local();
       local_search(problem, search, c.input, budget, &c.converged);
@@ -360,16 +364,36 @@ std::vector<NamedInput> successive_halving(Problem& problem, Search& search,
     }
     pool.resize((pool.size() + 1) / 2);
     budget *= 2;
+    first_round = false;
   }
   std::vector<NamedInput> out;
   for (const Candidate& c : finalists) out.push_back({c.input, starts[c.start].name});
   return out;
 }
 
-// The default's last pass (see optimize_plan): per free gap, one structure (no intended sleep)
+// The default's per-gap pass (see optimize_plan): per free gap, one structure (no intended sleep)
 // with a short local search.
 constexpr int kLatestSleepBudget = 40;
 const std::vector<std::vector<IntendedEpisode>> kNoIntendedSleep = {{}};
+
+// The default's last pass: from the best plan, every light cell at the bound its gradient points
+// to (cells whose gradient is zero keep their light), then a local search of this many
+// evaluations. The local search leaves most cells strictly inside their bounds where the objective
+// is flat in them; this start reaches a neighbouring light basin (split shifts: gain 0.693 -> 0.805
+// alertness h on the second family roster) for about a tenth of the default's cost.
+constexpr int kSignLightBudget = 60;
+
+// `in` with its light at the bounds that the gradient of the objective at `in` points to.
+TunableInput light_by_gradient_sign(Problem& problem, const TunableInput& in) {
+  TunableInput out = in;
+  std::vector<double> z = problem.pack(out), grad(z.size()), lo, hi;
+  problem.bounds(out, lo, hi);
+  problem.value_and_gradient(z.data(), grad.data(), out);
+  for (size_t i = 0; i < out.drive.size(); ++i)
+    if (grad[i] != 0.0) z[i] = grad[i] > 0 ? hi[i] : lo[i];
+  problem.unpack(z.data(), out);
+  return out;
+}
 
 // --- the thorough method: the default's search, then every sleep structure of each free gap in
 // turn, then random bang-bang light ---
@@ -533,6 +557,17 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
       if (best_J > before) {
         best_name += " + latest sleep";
         final_inputs.push_back({polished, best_name});
+      }
+    }
+    if (!search.best_input.drive.empty() && !search.should_stop()) {
+      const double before = search.best;
+      TunableInput x = light_by_gradient_sign(problem, search.best_input);
+      search.begin_local();
+      bool converged = false;
+      local_search(problem, search, x, kSignLightBudget, &converged);
+      if (search.best > before) {
+        best_name += " + light by gradient sign";
+        final_inputs.push_back({problem.project(search.best_input), best_name});
       }
     }
     if (o.method == PlanMethod::kThorough && !search.best_input.drive.empty() && !search.cancelled) {

@@ -55,6 +55,9 @@ class SwitchedRk4 {
     const TimeGrid grid = build_time_grid(s_, o_.model_step_hours,
                                           builder ? o_.output_step_hours : T + 1.0,
                                           o_.summary_from_hours);
+    // One dense sample per knot: reserved up front, since growing a vector of a week's minutes
+    // moved ~10% of a plan's fixed cost in copies and page faults.
+    if (result && o_.keep_dense) result->dense.reserve(result->dense.size() + grid.knots.size());
     State X = start.state;
     int beta = start.beta;
     Summary& sum = summary_;

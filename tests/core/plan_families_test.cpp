@@ -50,10 +50,12 @@ void compare_with_oracle(const PlanProblem& p) {
 
 }  // namespace
 
-void compare_family_with_oracle(paper::RosterFamily f) {
+// The family's seeded rosters, or only roster `only` of them.
+void compare_family_with_oracle(paper::RosterFamily f, int only = -1) {
   std::mt19937 rng(paper::kRosterFamilySeed);
   for (int i = 0; i < paper::kRosterFamilySamples; ++i) {
     const PlanProblem p = paper::roster_family_roster(f, rng);
+    if (only >= 0 && i != only) continue;
     INFO(paper::roster_family_name(f) << " roster " << i << ", naps " << p.naps << ", first shift "
                                       << p.shifts.front().start << "-" << p.shifts.front().end);
     compare_with_oracle(p);
@@ -73,12 +75,18 @@ TEST_CASE("oracle: 12-hour shifts, default within 2% of thorough", "[optimizer][
   compare_family_with_oracle(paper::RosterFamily::kTwelveHour);
 }
 
-// Not yet met: on split shifts the gain over the model's own sleep is small (about 0.7-0.8 alertness
-// h over 33) and thorough's extra comes from random bang-bang light finding another light basin
-// (default 0.676 vs thorough 0.761 with naps, 0.693 vs 0.709 without). Runs and reports; does not
-// fail the suite.
-TEST_CASE("oracle: split shifts, default within 2% of thorough", "[optimizer][oracle][families][!mayfail]") {
-  compare_family_with_oracle(paper::RosterFamily::kSplit);
+TEST_CASE("oracle: split shifts without naps, default within 2% of thorough", "[optimizer][oracle][families]") {
+  compare_family_with_oracle(paper::RosterFamily::kSplit, 1);
+}
+
+// Not yet met on the split roster with naps: the gain over the model's own sleep is small (about
+// 0.8 alertness h over 33) and the light landscape has many basins of nearly equal height (eight
+// random bang-bang light starts from the default's plan end between gains 0.25 and 0.94);
+// thorough's random starts find a higher one (default 0.676, thorough 0.828). Runs and reports;
+// does not fail the suite (docs/science.md, "Roster families").
+TEST_CASE("oracle: split shifts with naps, default within 2% of thorough",
+          "[optimizer][oracle][families][!mayfail]") {
+  compare_family_with_oracle(paper::RosterFamily::kSplit, 0);
 }
 
 TEST_CASE("oracle: the paper's scenarios and random study, default within 2% of thorough",
