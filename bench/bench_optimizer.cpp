@@ -7,7 +7,8 @@
 //   (d) cost in evaluation-equivalents (plan CPU time over one forward+adjoint run's at the same
 //       horizon, both of this thread, so that the ratio does not depend on the machine's load; goal
 //       for the default: <= 100) and the default's gain over the spontaneous baseline against the
-//       thorough method's, on those rosters and the roster families.
+//       thorough method's, on those rosters and the roster families;
+//   (e) the default against thorough on rosters of the families that the tests do not plan.
 // Other times are wall-clock medians of repeated runs after a warm-up. The entrained start state is
 // memoized in-process (core/internal/entrainment.h), so every timed run after the warm-up reuses it: the
 // figures are the optimizer's, not the entrainment's (~25 ms once per habitual light and clock).
@@ -241,18 +242,57 @@ void evaluation_equivalents() {
   }
 }
 
+// (e) The default against the thorough search on rosters the tests do not plan: kOracleSampleSize
+// rosters per family from another seed. Per roster the gains over the spontaneous baseline, how far
+// the default falls short of thorough, and which search produced thorough's plan; per family how
+// many are within the tests' 2 %.
+constexpr unsigned kOracleSampleSeed = 20261218u;
+constexpr int kOracleSampleSize = 8;
+
+void oracle_sample() {
+  std::printf("\n(e) default against thorough on %d rosters per family from seed %u (not the tests' rosters);\n"
+              "    gain = objective - spontaneous baseline's, short = (thorough gain - default gain) / thorough gain\n",
+              kOracleSampleSize, kOracleSampleSeed);
+  std::printf("%-12s %5s %10s %10s %7s  %s\n", "roster", "naps", "def. gain", "thr. gain", "short", "thorough's plan from");
+  for (paper::RosterFamily f : paper::kRosterFamilies) {
+    std::mt19937 rng(kOracleSampleSeed);
+    int within = 0;
+    for (int i = 0; i < kOracleSampleSize; ++i) {
+      const PlanProblem p = paper::roster_family_roster(f, rng);
+      PlanOptimizerOptions o;
+      const PlanOutcome def = optimize_plan(p, o);
+      o.method = PlanMethod::kThorough;
+      const PlanOutcome thr = optimize_plan(p, o);
+      const double spontaneous = evaluate_schedule(p, spontaneous_schedule(p)).objective;
+      const double gd = def.metrics.objective - spontaneous, gt = thr.metrics.objective - spontaneous;
+      const double short_by = (gt - gd) / std::fabs(gt);
+      if (short_by <= 0.02) ++within;
+      std::printf("%-12s %5s %10.4f %10.4f %6.1f%%  %s\n",
+                  (std::string(paper::roster_family_name(f)) + " #" + std::to_string(i)).c_str(), p.naps ? "yes" : "no",
+                  gd, gt, 100.0 * short_by, thr.structure.c_str());
+    }
+    std::printf("%-12s %d of %d within 2%%\n", std::string(paper::roster_family_name(f)).c_str(), within,
+                kOracleSampleSize);
+  }
+}
+
 }  // namespace
 
-// With --evaluation-equivalents only section (d) runs.
+// With --evaluation-equivalents only section (d) runs, with --oracle-sample only section (e).
 int main(int argc, char** argv) {
   std::printf("vigil_optimizer_bench: optimizer cost (wall time; entrainment memoized in-process)\n\n");
   if (argc > 1 && std::string(argv[1]) == "--evaluation-equivalents") {
     evaluation_equivalents();
     return 0;
   }
+  if (argc > 1 && std::string(argv[1]) == "--oracle-sample") {
+    oracle_sample();
+    return 0;
+  }
   time_to_target();
   one_plan();
   horizon_scaling();
   evaluation_equivalents();
+  oracle_sample();
   return 0;
 }
