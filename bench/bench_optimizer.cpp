@@ -255,6 +255,7 @@ void oracle_sample() {
               kOracleSampleSize, kOracleSampleSeed);
   std::printf("%-12s %5s %10s %10s %7s  %s\n", "roster", "naps", "def. gain", "thr. gain", "short", "thorough's plan from");
   for (paper::RosterFamily f : paper::kRosterFamilies) {
+    const std::string family(paper::roster_family_name(f));
     std::mt19937 rng(kOracleSampleSeed);
     int within = 0;
     for (int i = 0; i < kOracleSampleSize; ++i) {
@@ -268,11 +269,10 @@ void oracle_sample() {
       const double short_by = (gt - gd) / std::fabs(gt);
       if (short_by <= 0.02) ++within;
       std::printf("%-12s %5s %10.4f %10.4f %6.1f%%  %s\n",
-                  (std::string(paper::roster_family_name(f)) + " #" + std::to_string(i)).c_str(), p.naps ? "yes" : "no",
+                  (family + " #" + std::to_string(i)).c_str(), p.naps ? "yes" : "no",
                   gd, gt, 100.0 * short_by, thr.structure.c_str());
     }
-    std::printf("%-12s %d of %d within 2%%\n", std::string(paper::roster_family_name(f)).c_str(), within,
-                kOracleSampleSize);
+    std::printf("%-12s %d of %d within 2%%\n", family.c_str(), within, kOracleSampleSize);
   }
 }
 

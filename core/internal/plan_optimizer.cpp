@@ -561,13 +561,13 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
     }
     if (!search.best_input.drive.empty() && !search.should_stop()) {
       const double before = search.best;
-      TunableInput x = light_by_gradient_sign(problem, search.best_input);
-      search.begin_local();
-      bool converged = false;
-      local_search(problem, search, x, kSignLightBudget, &converged);
-      if (search.best > before) {
+      double best_J = before;
+      TunableInput improved;
+      try_start(problem, search, light_by_gradient_sign(problem, search.best_input), kSignLightBudget,
+                &improved, &best_J);
+      if (best_J > before) {
         best_name += " + light by gradient sign";
-        final_inputs.push_back({problem.project(search.best_input), best_name});
+        final_inputs.push_back({improved, best_name});
       }
     }
     if (o.method == PlanMethod::kThorough && !search.best_input.drive.empty() && !search.cancelled) {
