@@ -1088,7 +1088,7 @@ components:
           description: >-
             default: the fast multi-start search. gradient_descent: the paper's projected gradient
             descent (slow; the reproduction baseline). thorough: a wider, slower search (every
-            sleep structure per free gap, random bang-bang light starts; about 3-9 times the
+            sleep structure per free gap, random bang-bang light starts; about 3-7 times the
             default's time), never below the default.
         step_minutes: {type: number, exclusiveMinimum: 0, maximum: 1440, default: 10}
         timezone: {$ref: '#/components/schemas/TimeZone'}
@@ -1253,7 +1253,7 @@ components:
             converged: {type: boolean}
             termination: {type: string, enum: [converged, iteration_limit, cancelled]}
             seconds: {type: number}
-            structure: {type: string, description: "Which search produced the returned plan: its start (periodic guess, spontaneous sleep, latest sleep; \"+ latest sleep\" when the per-gap pass improved it, \"+ light by gradient sign\" when the last pass did), structure search (thorough), or spontaneous sleep at the final step."}
+            structure: {type: string, description: "Which search produced the returned plan: its start (periodic guess, spontaneous sleep, latest sleep; \"+ latest sleep\" when the per-gap pass improved it, \"+ latest sleep, light continued\" when its pass with the evening light continued into the later-freed hours did better, \"+ light by gradient sign\" when the last pass did), structure search (thorough), or spontaneous sleep at the final step."}
         entrainment:
           type: object
           properties:

@@ -19,8 +19,10 @@ enum class PlanMethod {
   // (periodic guess, spontaneous sleep, each with and without pre-shift naps, and the latest
   // sleep: onsets only where D_v reaches 3.43) from the habitual light, pruned by successive
   // halving (a start whose search met its tolerance is not searched again); then, free gap by free
-  // gap, a short local search with that gap's sleep replaced by the latest sleep; last, a short
-  // local search from the best plan with every light cell at the bound its gradient points to.
+  // gap, a short local search with that gap's sleep replaced by the latest sleep, once with the
+  // light as it is and once with the light before each sleep continued into it, the better kept;
+  // last, a short local search from the best plan with every light cell at the bound its gradient
+  // points to.
   kDefault,
   // The paper's projected gradient descent from its "initial guess based on periodic solution",
   // with the step chosen by a line search over eta in {0} U {10^k : k = -10, -9.8, ..., 2} as in
@@ -82,8 +84,9 @@ struct PlanOutcome {
   int starts = 0;
   double seconds = 0.0;
   // Which search produced the returned plan: the name of its start ("periodic guess",
-  // "spontaneous sleep", "latest sleep", with " + latest sleep" when the per-gap pass improved it
-  // and " + light by gradient sign" when the last pass did),
+  // "spontaneous sleep", "latest sleep", with " + latest sleep" when the per-gap pass improved it,
+  // " + latest sleep, light continued" when its pass with the light continued into sleep did
+  // better, and " + light by gradient sign" when the last pass improved it),
   // "structure search" (thorough, "+ random light" when a random start won), or "spontaneous sleep
   // at the final step" when the final pass kept the model's own sleep.
   std::string structure;

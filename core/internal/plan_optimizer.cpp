@@ -104,6 +104,28 @@ class Problem {
     return out;
   }
 
+  // `in` with the light of every cell wholly inside the first half of one of its sleeps set to
+  // the light of the last cell awake before it (within the cell's bounds). Light does not reach a
+  // sleeper, so the objective at `in` stays the same; but when a later onset frees those hours,
+  // the evening's light goes on into them instead of whatever the cells held while asleep.
+  TunableInput light_continued_into_sleep(const TunableInput& in) {
+    TunableInput out = in;
+    const std::vector<LightCell>& cells = ctx_.problem.light;
+    for (const PlannedEpisode& e : effective(in)) {
+      size_t first = 0;  // the first cell that starts at or after the onset
+      while (first < cells.size() && cells[first].start < e.onset - 1e-9) ++first;
+      if (first == 0) continue;  // asleep from the window's start: no light before it
+      const double light = in.drive[first - 1];
+      const double middle = 0.5 * (e.onset + e.wake);
+      for (size_t k = first; k < cells.size() && cells[k].end <= e.wake + 1e-9 &&
+                             0.5 * (cells[k].start + cells[k].end) < middle;
+           ++k)
+        out.drive[k] = std::clamp(light, TunableScheduleRun::drive_from_lux(cells[k].min_lux, ctx_.model),
+                                  TunableScheduleRun::drive_from_lux(cells[k].max_lux, ctx_.model));
+    }
+    return out;
+  }
+
   const PlanContext& context() const { return ctx_; }
   int evaluations = 0;  // forward runs so far (with or without the adjoint)
 
@@ -372,9 +394,8 @@ std::vector<NamedInput> successive_halving(Problem& problem, Search& search,
 }
 
 // The default's per-gap pass (see optimize_plan): per free gap, one structure (no intended sleep)
-// with a short local search.
+// with a short local search of this many evaluations.
 constexpr int kLatestSleepBudget = 40;
-const std::vector<std::vector<IntendedEpisode>> kNoIntendedSleep = {{}};
 
 // The default's last pass: from the best plan, every light cell at the bound its gradient points
 // to (cells whose gradient is zero keep their light), then a local search of this many
@@ -471,17 +492,17 @@ void try_start(Problem& problem, Search& search, const TunableInput& in, int bud
   }
 }
 
-// Improves `best` free gap by free gap: a local search of `budget` evaluations from `best` with the
-// gap's episodes replaced by each of structures(gap), kept when it improves (and then the base of
-// the next gap's trials). structures(gap, base) may depend on the plan reached so far.
-template <class Structures>
+// Improves `best` free gap by free gap: a local search of `budget` evaluations from each of
+// trials(gap, base), where base is the plan reached so far; a trial that improves becomes the base
+// of the next gap's trials.
+template <class Trials>
 TunableInput gap_by_gap(Problem& problem, Search& search, TunableInput best, double* best_J,
-                        int budget, const Structures& structures) {
+                        int budget, const Trials& trials) {
   const size_t gaps = free_gaps(problem.context().problem).size();
   for (size_t g = 0; g < gaps; ++g) {
     const TunableInput base = best;
-    for (const std::vector<IntendedEpisode>& st : structures(static_cast<int>(g), base))
-      try_start(problem, search, with_gap_structure(base, static_cast<int>(g), st), budget, &best, best_J);
+    for (const TunableInput& start : trials(static_cast<int>(g), base))
+      try_start(problem, search, start, budget, &best, best_J);
   }
   return best;
 }
@@ -496,7 +517,12 @@ std::vector<NamedInput> thorough_search(Problem& problem, Search& search, Tunabl
   double best_J = search.best;
   std::vector<NamedInput> candidates = {{best, best_name}};
   best = gap_by_gap(problem, search, best, &best_J, kThoroughLocalBudget,
-                    [&](int g, const TunableInput&) { return gap_structures(gaps[g], g, p.naps); });
+                    [&](int g, const TunableInput& base) {
+                      std::vector<TunableInput> trials;
+                      for (const std::vector<IntendedEpisode>& st : gap_structures(gaps[g], g, p.naps))
+                        trials.push_back(with_gap_structure(base, g, st));
+                      return trials;
+                    });
   candidates.push_back({best, "structure search"});
   std::mt19937 rng(kThoroughSeed);
   std::bernoulli_distribution bright(0.5);
@@ -538,25 +564,45 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
     if (!search.best_input.drive.empty()) {
       // Free gap by free gap, the latest sleep instead of the intended one: onsets at 3.43, where
       // the local search does not go by itself (at an onset held at 2.46 its gradient is one-sided).
+      // The pass runs twice from the same plan: with the light as it is, and with the light
+      // before each sleep continued into it (light_continued_into_sleep), so that staying up
+      // later comes with the light of the evening rather than the dark the cells held asleep.
+      // Neither wins everywhere (docs/science.md, "Roster families": without the continued light
+      // rotating rosters fall up to 16 % short of the best plan known, with it alone 12-hour ones
+      // up to 12 %); the better of the two is kept.
       const double before = search.best;
-      double best_J = before;
+      const TunableInput halving_best = search.best_input;
+      const std::string halving_name = best_name;
       // Gaps whose every sleep already starts at D_v >= 3.43 (after a night shift, say) hold
       // the latest sleep already and are skipped.
       const std::vector<FreeGap> gaps = free_gaps(p);
-      auto latest_unless_there = [&](int g, const TunableInput& base) {
+      auto holds_latest_sleep = [&](int g, const TunableInput& base) {
         bool any = false, all_latest = true;
         for (const PlannedEpisode& e : problem.effective(base)) {
           if (e.onset < gaps[g].start - 1e-9 || e.onset >= gaps[g].end) continue;
           any = true;
           all_latest = all_latest && e.onset_drive >= ctx.model.levels.sleep_onset_max - 1e-9;
         }
-        return any && all_latest ? std::vector<std::vector<IntendedEpisode>>{} : kNoIntendedSleep;
+        return any && all_latest;
       };
-      const TunableInput polished = gap_by_gap(problem, search, search.best_input, &best_J,
-                                               kLatestSleepBudget, latest_unless_there);
-      if (best_J > before) {
-        best_name += " + latest sleep";
-        final_inputs.push_back({polished, best_name});
+      struct Variant {
+        bool continue_light;
+        const char* name;
+      };
+      for (const Variant v : {Variant{false, " + latest sleep"},
+                              Variant{true, " + latest sleep, light continued"}}) {
+        double best_J = before;
+        const TunableInput polished = gap_by_gap(
+            problem, search, halving_best, &best_J, kLatestSleepBudget,
+            [&](int g, const TunableInput& base) {
+              if (holds_latest_sleep(g, base)) return std::vector<TunableInput>{};
+              return std::vector<TunableInput>{with_gap_structure(
+                  v.continue_light ? problem.light_continued_into_sleep(base) : base, g, {})};
+            });
+        if (best_J <= before) continue;
+        final_inputs.push_back({polished, halving_name + v.name});
+        // search.best is the best of both passes so far; name it after the pass that reached it.
+        if (best_J >= search.best) best_name = halving_name + v.name;
       }
     }
     if (!search.best_input.drive.empty() && !search.should_stop()) {

@@ -165,7 +165,7 @@ TEST_CASE("optimize: the plan covers the window with light in bounds and sleep o
   CHECK(opt["converged"] == (opt["termination"] == "converged"));
   CHECK(opt["seconds"].get<double>() >= 0.0);
   CHECK_THAT(opt["structure"].get<std::string>(),
-             Catch::Matches("(periodic guess|spontaneous sleep|latest sleep)( \\+ latest sleep)?( \\+ light by gradient sign)?|"
+             Catch::Matches("(periodic guess|spontaneous sleep|latest sleep)( \\+ latest sleep(, light continued)?)?( \\+ light by gradient sign)?|"
                             "structure search( \\+ random light)?|spontaneous sleep at the final step"));
   CHECK(w["entrainment"]["converged"] == true);
   // Warnings, if any, are the optimizer's (an exhausted iteration budget), not the entrainment's.

@@ -50,10 +50,12 @@ void compare_with_oracle(const PlanProblem& p) {
 
 }  // namespace
 
-// The family's seeded rosters, or only roster `only` of them.
-void compare_family_with_oracle(paper::RosterFamily f, int only = -1) {
-  std::mt19937 rng(paper::kRosterFamilySeed);
-  for (int i = 0; i < paper::kRosterFamilySamples; ++i) {
+// The family's first `samples` rosters from `seed`, or only roster `only` of them.
+void compare_family_with_oracle(paper::RosterFamily f, int only = -1,
+                                unsigned seed = paper::kRosterFamilySeed,
+                                int samples = paper::kRosterFamilySamples) {
+  std::mt19937 rng(seed);
+  for (int i = 0; i < samples; ++i) {
     const PlanProblem p = paper::roster_family_roster(f, rng);
     if (only >= 0 && i != only) continue;
     INFO(paper::roster_family_name(f) << " roster " << i << ", naps " << p.naps << ", first shift "
@@ -69,6 +71,14 @@ TEST_CASE("oracle: evening shifts, default within 2% of thorough", "[optimizer][
 TEST_CASE("oracle: rotating day/evening/night blocks, default within 2% of thorough",
           "[optimizer][oracle][families]") {
   compare_family_with_oracle(paper::RosterFamily::kRotating);
+}
+
+// Two rotating rosters from another seed (not the bench's oracle sample) where the default fell
+// 7% and 12% short of thorough before its per-gap pass continued the evening light into a later
+// sleep: both need the sleeps after evening shifts moved late together with the light.
+TEST_CASE("oracle: rotating blocks that need the evening light continued, default within 2% of thorough",
+          "[optimizer][oracle][families]") {
+  for (int i : {2, 9}) compare_family_with_oracle(paper::RosterFamily::kRotating, i, 777u, 10);
 }
 
 TEST_CASE("oracle: 12-hour shifts, default within 2% of thorough", "[optimizer][oracle][families]") {
