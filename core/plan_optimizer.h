@@ -33,7 +33,7 @@ enum class PlanMethod {
   // to three sleeps placed early or late, each with or without a nap before a shift when naps are
   // allowed), each from the best plan so far and kept when it improves; then random bang-bang light
   // from the best structure. Every candidate goes through the final pass and the best is returned,
-  // so it is never below the default. Its budget is 20 max_total_iterations.
+  // so it is never below the default. Its budget is 10 max_total_iterations.
   kThorough,
 };
 
@@ -54,9 +54,11 @@ struct PlanOptimizerOptions {
   // knots as `simulate` with that sampling, so that re-simulating the plan reproduces it.
   double output_step_hours = 1.0 / 6.0;
   // Budget: iterations of one local run (an MMA evaluation, or a gradient-descent step with its
-  // line search) and the total over all starts.
+  // line search) and the total over all starts. The default method needs about 1600 on 14 night
+  // shifts and 2100-2600 on 21-35 (its two per-gap passes grow with the number of free gaps);
+  // a run that reaches the total returns its best plan with termination kIterationLimit.
   int max_iterations_per_start = 300;
-  int max_total_iterations = 2000;
+  int max_total_iterations = 4000;
   // A local run stops when the objective improves by less than this (relative) over an iteration.
   double relative_tolerance = 1e-7;
   // Called after every iteration with the best objective so far. May be empty.

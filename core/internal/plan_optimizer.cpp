@@ -471,7 +471,7 @@ TunableInput with_gap_structure(const TunableInput& base, int gap,
   return out;
 }
 
-constexpr int kThoroughBudgetFactor = 20;     // its total budget, in max_total_iterations
+constexpr int kThoroughBudgetFactor = 10;     // its total budget, in max_total_iterations
 constexpr int kThoroughLocalBudget = 60;      // evaluations of each structure's local search
 constexpr int kThoroughRandomStarts = 8;      // bang-bang light starts
 constexpr double kBangBangBlockHours = 2.0;   // the random light switches at most this often
