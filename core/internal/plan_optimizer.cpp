@@ -22,7 +22,7 @@ using Clock = std::chrono::steady_clock;
 class Problem {
  public:
   Problem(const PlanContext& ctx, const PlanOptimizerOptions& o)
-      : ctx_(ctx), o_(o), run_(ctx.run(o.optimization_step_hours, ctx.problem.duration_hours + 1)),
+      : ctx_(ctx), run_(ctx.run(o.optimization_step_hours, ctx.problem.duration_hours + 1)),
         gaps_(free_gaps(ctx.problem)) {
     for (const LightCell& c : ctx.problem.light)
       v_ref_ = std::max(v_ref_, TunableScheduleRun::drive_from_lux(c.max_lux, ctx.model));
@@ -131,7 +131,6 @@ class Problem {
 
  private:
   const PlanContext& ctx_;
-  const PlanOptimizerOptions& o_;
   TunableScheduleRun run_;
   std::vector<FreeGap> gaps_;
   double v_ref_ = 0.0;
