@@ -104,14 +104,16 @@ class Problem {
     return out;
   }
 
-  // `in` with the light of every cell wholly inside the first half of one of its sleeps set to
-  // the light of the last cell awake before it (within the cell's bounds). Light does not reach a
-  // sleeper, so the objective at `in` stays the same; but when a later onset frees those hours,
-  // the evening's light goes on into them instead of whatever the cells held while asleep.
-  TunableInput light_continued_into_sleep(const TunableInput& in) {
+  // `in` with the light of every cell wholly inside the first half of one of its sleeps (`sleeps`:
+  // effective(in)) set to the light of the last cell awake before it (within the cell's bounds).
+  // Light does not reach a sleeper, so the objective at `in` stays the same; but when a later
+  // onset frees those hours, the evening's light goes on into them instead of whatever the cells
+  // held while asleep.
+  TunableInput light_continued_into_sleep(const TunableInput& in,
+                                          const std::vector<PlannedEpisode>& sleeps) const {
     TunableInput out = in;
     const std::vector<LightCell>& cells = ctx_.problem.light;
-    for (const PlannedEpisode& e : effective(in)) {
+    for (const PlannedEpisode& e : sleeps) {
       size_t first = 0;  // the first cell that starts at or after the onset
       while (first < cells.size() && cells[first].start < e.onset - 1e-9) ++first;
       if (first == 0) continue;  // asleep from the window's start: no light before it
@@ -575,9 +577,9 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
       // Gaps whose every sleep already starts at D_v >= 3.43 (after a night shift, say) hold
       // the latest sleep already and are skipped.
       const std::vector<FreeGap> gaps = free_gaps(p);
-      auto holds_latest_sleep = [&](int g, const TunableInput& base) {
+      auto holds_latest_sleep = [&](int g, const std::vector<PlannedEpisode>& sleeps) {
         bool any = false, all_latest = true;
-        for (const PlannedEpisode& e : problem.effective(base)) {
+        for (const PlannedEpisode& e : sleeps) {
           if (e.onset < gaps[g].start - 1e-9 || e.onset >= gaps[g].end) continue;
           any = true;
           all_latest = all_latest && e.onset_drive >= ctx.model.levels.sleep_onset_max - 1e-9;
@@ -594,9 +596,10 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
         const TunableInput polished = gap_by_gap(
             problem, search, halving_best, &best_J, kLatestSleepBudget,
             [&](int g, const TunableInput& base) {
-              if (holds_latest_sleep(g, base)) return std::vector<TunableInput>{};
+              const std::vector<PlannedEpisode> sleeps = problem.effective(base);
+              if (holds_latest_sleep(g, sleeps)) return std::vector<TunableInput>{};
               return std::vector<TunableInput>{with_gap_structure(
-                  v.continue_light ? problem.light_continued_into_sleep(base) : base, g, {})};
+                  v.continue_light ? problem.light_continued_into_sleep(base, sleeps) : base, g, {})};
             });
         if (best_J <= before) continue;
         final_inputs.push_back({polished, halving_name + v.name});
