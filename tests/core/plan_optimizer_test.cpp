@@ -7,6 +7,7 @@
 #include <random>
 
 #include "core/plan_optimizer.h"
+#include "paper/scenarios.h"
 #include "tests/support/plan_checks.h"
 
 using namespace vigil;
@@ -103,4 +104,20 @@ TEST_CASE("optimizer: the default method reaches at least the paper's gradient d
   check_constraints(p, b.schedule);
   // Re-simulating the plan reproduces the objective it reports.
   CHECK(evaluate_schedule(p, b.schedule).objective == Approx(b.metrics.objective).epsilon(1e-9));
+}
+
+// The default budget (max_total_iterations) must hold a three-week roster's whole search: its two
+// per-gap passes grow with the number of free gaps, and a plan that runs out of budget is returned
+// with termination kIterationLimit and the API's budget warning (about 2100 evaluations here
+// against 4000; docs/benchmarks.md).
+TEST_CASE("optimizer: a three-week night roster converges within the default budget", "[optimizer]") {
+  const PlanProblem p = paper::night_roster(21);
+  const PlanOptimizerOptions o;
+  const PlanOutcome out = optimize_plan(p, o);
+  INFO(out.evaluations << " evaluations, " << out.iterations << " iterations, structure "
+                       << out.structure);
+  CHECK(out.termination == PlanTermination::kConverged);
+  CHECK(out.iterations < o.max_total_iterations);
+  check_constraints(p, out.schedule);
+  CHECK(out.metrics.objective > evaluate_schedule(p, spontaneous_schedule(p)).objective);
 }
