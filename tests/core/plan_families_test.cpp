@@ -23,7 +23,7 @@ namespace {
 // The default's gain may fall short of thorough's by this fraction of thorough's gain.
 constexpr double kGainTolerance = 0.02;
 
-void compare_with_oracle(const PlanProblem& p) {
+void compare_with_oracle(const PlanProblem& p, double gain_tolerance = kGainTolerance) {
   PlanOptimizerOptions o;
   const PlanOutcome def = optimize_plan(p, o);
   o.method = PlanMethod::kThorough;
@@ -45,7 +45,7 @@ void compare_with_oracle(const PlanProblem& p) {
   }
   CHECK(thorough.termination != PlanTermination::kCancelled);
   CHECK(thorough.metrics.objective >= def.metrics.objective);
-  CHECK(gain_thorough - gain_default <= kGainTolerance * std::fabs(gain_thorough));
+  CHECK(gain_thorough - gain_default <= gain_tolerance * std::fabs(gain_thorough));
 }
 
 }  // namespace
@@ -53,14 +53,15 @@ void compare_with_oracle(const PlanProblem& p) {
 // The family's first `samples` rosters from `seed`, or only roster `only` of them.
 void compare_family_with_oracle(paper::RosterFamily f, int only = -1,
                                 unsigned seed = paper::kRosterFamilySeed,
-                                int samples = paper::kRosterFamilySamples) {
+                                int samples = paper::kRosterFamilySamples,
+                                double gain_tolerance = kGainTolerance) {
   std::mt19937 rng(seed);
   for (int i = 0; i < samples; ++i) {
     const PlanProblem p = paper::roster_family_roster(f, rng);
     if (only >= 0 && i != only) continue;
     INFO(paper::roster_family_name(f) << " roster " << i << ", naps " << p.naps << ", first shift "
                                       << p.shifts.front().start << "-" << p.shifts.front().end);
-    compare_with_oracle(p);
+    compare_with_oracle(p, gain_tolerance);
   }
 }
 
@@ -89,14 +90,18 @@ TEST_CASE("oracle: split shifts without naps, default within 2% of thorough", "[
   compare_family_with_oracle(paper::RosterFamily::kSplit, 1);
 }
 
-// Not yet met on the split roster with naps: the gain over the model's own sleep is small (about
-// 0.8 alertness h over 33) and the light landscape has many basins of nearly equal height (eight
-// random bang-bang light starts from the default's plan end between gains 0.25 and 0.94);
-// thorough's random starts find a higher one (default 0.676, thorough 0.828). Runs and reports;
-// does not fail the suite (docs/science.md, "Roster families").
-TEST_CASE("oracle: split shifts with naps, default within 2% of thorough",
-          "[optimizer][oracle][families][!mayfail]") {
-  compare_family_with_oracle(paper::RosterFamily::kSplit, 0);
+// The 2% is not met on the split roster with naps: the gain over the model's own sleep is small
+// (about 0.8 alertness h over 33) and the light landscape has many basins of nearly equal height
+// (eight random bang-bang light starts from the default's plan end between gains 0.25 and 0.94);
+// thorough's path through its per-gap trials reaches a higher one (default 0.676, thorough 0.828:
+// 18% short). This case holds the default to that shortfall with some margin, so that a change
+// that loses more fails here (docs/science.md, "Roster families").
+constexpr double kSplitWithNapsGainTolerance = 0.25;
+
+TEST_CASE("oracle: split shifts with naps, default within 25% of thorough (2% not met)",
+          "[optimizer][oracle][families]") {
+  compare_family_with_oracle(paper::RosterFamily::kSplit, 0, paper::kRosterFamilySeed,
+                             paper::kRosterFamilySamples, kSplitWithNapsGainTolerance);
 }
 
 TEST_CASE("oracle: the paper's scenarios and random study, default within 2% of thorough",
