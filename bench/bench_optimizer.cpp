@@ -405,9 +405,14 @@ PlanOptimizerOptions long_options;
 std::string long_kinds_only;  // comma-separated kinds to run (empty: all)
 int long_min_days = 0;        // shorter horizons are skipped
 
-LongRun long_run(const PlanProblem& p, PlanSearch search) {
+// `previous`: the search of the releases before per-gap spans (whole horizon, every per-gap trial
+// over the whole window); else the default (with the long-roster section's options).
+LongRun long_run(const PlanProblem& p, bool previous) {
   PlanOptimizerOptions o = long_options;
-  o.search = search;
+  if (previous) {
+    o.search = PlanSearch::kWholeHorizon;
+    o.per_gap_spans = false;
+  }
   LongRun r;
   const double c0 = thread_cpu_seconds();
   r.outcome = optimize_plan(p, o);
@@ -420,19 +425,20 @@ const char* termination_name(PlanTermination t) {
   return t == PlanTermination::kConverged ? "converged" : t == PlanTermination::kIterationLimit ? "limit" : "cancelled";
 }
 
-// Per kind and horizon: CPU per worker-day and objective of the previous search (whole horizon) and
-// the receding-horizon one, side by side in one run; then per kind the new search's CPU per day at
-// 90 days over that at 7 (target <= 1.3) and at 28 and 90 days (target <= 12 ms). The whole-horizon
+// Per kind and horizon: CPU per worker-day and objective of the previous releases' search and the
+// default, side by side in one run; then per kind the new search's CPU per day at
+// 90 days over that at 7 (target <= 1.3) and at 28 and 90 days (target <= 12 ms). The previous
 // search runs up to `old_up_to` days (beyond, it takes minutes per roster).
 void long_rosters(int old_up_to) {
   std::printf(
-      "\n(g) long rosters, CPU ms per worker-day (this thread) and objective J: whole horizon (previous default)\n"
-      "    vs receding horizon (%g + %g days per window%s, horizons up to %g days whole); d J = (new - old) / |old|\n",
-      long_options.window_days, long_options.overlap_days, long_options.warm_windows ? ", warm" : "",
-      long_options.whole_horizon_days);
+      "\n(g) long rosters, CPU ms per worker-day (this thread) and objective J: the previous releases' search (whole\n"
+      "    horizon, per-gap trials over the whole window) vs the default (per-gap trials over their span; receding\n"
+      "    horizon beyond %g days: %g + %g days per window%s); d J = (new - old) / |old|\n",
+      long_options.whole_horizon_days,
+      long_options.window_days, long_options.overlap_days, long_options.warm_windows ? ", warm" : "");
   std::printf("%-9s %5s | %9s %11s %9s | %9s %11s %9s %7s | %8s\n", "roster", "days", "old ms/d", "old J", "old term",
               "new ms/d", "new J", "new term", "windows", "d J");
-  long_run(long_roster(LongKind::kNight, 3), PlanSearch::kWholeHorizon);  // warm-up (entrainment memo)
+  long_run(long_roster(LongKind::kNight, 3), true);  // warm-up (entrainment memo)
   for (LongKind kind : kLongKinds) {
     if (!long_kinds_only.empty() && long_kinds_only.find(long_kind_name(kind)) == std::string::npos) continue;
     double per_day_7 = NAN, per_day_28 = NAN, per_day_90 = NAN;
@@ -440,8 +446,8 @@ void long_rosters(int old_up_to) {
       if (days < long_min_days) continue;
       const PlanProblem p = long_roster(kind, days);
       LongRun old;
-      if (days <= old_up_to) old = long_run(p, PlanSearch::kWholeHorizon);
-      const LongRun now = long_run(p, PlanSearch::kRecedingHorizon);
+      if (days <= old_up_to) old = long_run(p, true);
+      const LongRun now = long_run(p, false);
       const double per_day = 1e3 * now.cpu / days;
       if (days == 7) per_day_7 = per_day;
       if (days == 28) per_day_28 = per_day;

@@ -54,7 +54,9 @@ struct PlanProgress {
   int iteration = 0;       // iterations completed so far (all starts, all windows together)
   double objective = 0.0;  // best objective found so far [alertness h], as optimized (coarse step),
                            // of the window being searched
-  double days_planned = 0.0;  // days of the horizon whose plan is final (windows kept so far)
+  // Days of the horizon planned so far: with windows, the windows kept so far; searched whole, the
+  // days before the free gap that the last per-gap pass is searching (0 before that pass).
+  double days_planned = 0.0;
   double days_total = 0.0;    // the plan window's length [days]
 };
 
@@ -62,14 +64,17 @@ struct PlanOptimizerOptions {
   PlanMethod method = PlanMethod::kDefault;
   // kDefault only (the other methods always search the whole horizon).
   PlanSearch search = PlanSearch::kRecedingHorizon;
-  // Receding horizon: horizons up to whole_horizon_days (or one window) are searched whole, where
-  // the whole-horizon search converges within the budget (measured up to 56 days on the bench
-  // rosters) and windows lose up to 2.4 % (rotating rosters, 28 days; docs/science.md). Longer
+  // Receding horizon: horizons up to whole_horizon_days (or one window) are searched whole; longer
   // ones in windows of window_days kept and overlap_days searched beyond them (the look-ahead that
   // keeps the kept days from being planned as if the roster ended there; 3 days lose 14-40 % on
   // rotating rosters, whose nights need a week of preparation). A horizon up to window_days +
-  // overlap_days + kWindowSlackDays (1) is one window.
-  double whole_horizon_days = 28.0;
+  // overlap_days + kWindowSlackDays (1) is one window. Since the per-gap trials are searched over
+  // their span only (plan_optimizer.cpp, gap_by_gap), the whole-horizon search is both cheaper
+  // and better than the windows up to the plan window limit (92 days; at 90 days: 13-28 % less
+  // CPU per day, objective -0.2 % .. +7 %; docs/benchmarks.md, "Long rosters"), so by default
+  // every horizon the service accepts is searched whole; windows stay for longer problems built
+  // in code.
+  double whole_horizon_days = 92.0;
   double window_days = 7.0;
   double overlap_days = 7.0;
   // Windows after the first start from the window before's plan over their overlap (with the
@@ -83,6 +88,13 @@ struct PlanOptimizerOptions {
   // keeps them: 20-30 % cheaper per day at 56-90 days, the same plans on nights and split shifts
   // and better ones on rotating rosters (docs/benchmarks.md, "Long rosters").
   bool per_gap_in_overlap = false;
+  // The per-gap passes' trials (a structure for one free gap, then a short local search) search
+  // only the span that the trial can change, from the state the plan being improved reaches there,
+  // and are accepted by one exact run of the window (docs/science.md, "Per-gap trials over their
+  // span"). Off: every trial searches every variable over the whole window, as releases before
+  // 2026-12-24 did (the bench's side-by-side baseline); about gaps x horizon instead of gaps x
+  // span.
+  bool per_gap_spans = true;
   // RK4 step used while optimizing [h]. The returned plan is re-evaluated, and its comfort
   // constraints enforced, at `final_step_hours`, the step a simulation of the plan uses
   // (`simulate`, core/simulation.h); the optimum moves

@@ -21,41 +21,58 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// The spans of the per-gap trials (Problem::focus): the free gaps that start within this many
+// hours of the end of the trial's gap are searched with it, and the runs go on this many hours
+// past the last of them. Measured on the bench's long rosters at 28 days against the whole-window
+// trials they replace: 24 + 24 h fell 1.5-2.1 % short (night, rotating, 12-hour), 48 + 72 h still
+// 1.5 % on the rotating roster, whose nights need most of its 8-day cycle of preparation;
+// 144 + 96 h is within -0.3 % .. +0.6 % on every 3-28-day roster, at 2.2-3.4 times less CPU.
+constexpr double kSpanFreeHours = 144.0;
+constexpr double kSpanLookaheadHours = 96.0;
+
 // The optimization variables: per light group (followable_light.h: one cell, or consecutive cells
 // of at least the minimum block) u = v / v_ref (v = lux^p, so u in [0, 1] for the brightest cell),
-// then per intended episode its requested onset and wake [h].
+// then per intended episode its requested onset and wake [h]. While the problem is focused on a
+// span (focus()), only the variables inside it are variables; the others keep their values.
 class Problem {
  public:
   Problem(const PlanContext& ctx, const PlanOptimizerOptions& o)
       : ctx_(ctx),
         run_(ctx.run(o.optimization_step_hours, ctx.problem.duration_hours + 1)),
         gaps_(free_gaps(ctx.problem)),
-        groups_(light_groups(ctx.problem)) {
+        groups_(light_groups(ctx.problem)),
+        spans_(o.per_gap_spans) {
     for (const LightCell& c : ctx.problem.light)
       v_ref_ = std::max(v_ref_, TunableScheduleRun::drive_from_lux(c.max_lux, ctx.model));
     if (!(v_ref_ > 0)) v_ref_ = 1.0;
+    unfocus();
   }
 
   // Variables <-> run input for a given structure (the intended episodes' gaps and kinds).
   std::vector<double> pack(const TunableInput& in) const {
     std::vector<double> z;
-    for (const std::vector<int>& cells : groups_.cells) {
+    for (int g : free_groups_) {
       double sum = 0.0;
-      for (int c : cells) sum += in.drive[c];
-      z.push_back(sum / static_cast<double>(cells.size()) / v_ref_);
+      for (int c : groups_.cells[g]) sum += in.drive[c];
+      z.push_back(sum / static_cast<double>(groups_.cells[g].size()) / v_ref_);
     }
     for (const IntendedEpisode& e : in.episodes) {
+      if (!episode_free(e)) continue;
       z.push_back(e.onset);
       z.push_back(e.wake);
     }
     return z;
   }
   void unpack(const double* z, TunableInput& in) const {
-    const size_t C = groups_.cells.size();
-    for (size_t i = 0; i < in.drive.size(); ++i) in.drive[i] = z[groups_.group_of_cell[i]] * v_ref_;
-    for (size_t e = 0; e < in.episodes.size(); ++e) {
-      in.episodes[e].onset = z[C + 2 * e];
-      in.episodes[e].wake = z[C + 2 * e + 1];
+    size_t i = 0;
+    for (int g : free_groups_) {
+      for (int c : groups_.cells[g]) in.drive[c] = z[i] * v_ref_;
+      ++i;
+    }
+    for (IntendedEpisode& e : in.episodes) {
+      if (!episode_free(e)) continue;
+      e.onset = z[i++];
+      e.wake = z[i++];
     }
   }
   void bounds(const TunableInput& in, std::vector<double>& lo, std::vector<double>& hi) const {
@@ -70,30 +87,92 @@ class Problem {
                             &cap);
     }
     const std::vector<double> z = pack(in);
-    for (size_t g = 0; g < groups_.cells.size(); ++g) {
-      const LightCell& c = ctx_.problem.light[groups_.cells[g].front()];
-      if (ctx_.problem.light[groups_.cells[g].back()].end <= frozen_until_ + 1e-9) {
-        lo.push_back(z[g]);
-        hi.push_back(z[g]);
+    for (size_t i = 0; i < free_groups_.size(); ++i) {
+      const std::vector<int>& cells = groups_.cells[free_groups_[i]];
+      if (ctx_.problem.light[cells.back()].end <= frozen_until_ + 1e-9) {
+        lo.push_back(z[i]);
+        hi.push_back(z[i]);
         continue;
       }
-      double min_lux = c.min_lux, max_lux = c.max_lux;
-      for (int k : groups_.cells[g]) {
+      double min_lux = ctx_.problem.light[cells.front()].min_lux;
+      double max_lux = ctx_.problem.light[cells.front()].max_lux;
+      for (int k : cells) {
         min_lux = std::max(min_lux, ctx_.problem.light[k].min_lux);
         max_lux = std::min(max_lux, ctx_.problem.light[k].max_lux);
       }
       lo.push_back(TunableScheduleRun::drive_from_lux(min_lux, ctx_.model) / v_ref_);
       double top = TunableScheduleRun::drive_from_lux(max_lux, ctx_.model);
-      if (!cap.empty()) top = std::min(top, cap[g]);
+      if (!cap.empty()) top = std::min(top, cap[free_groups_[i]]);
       hi.push_back(std::max(lo.back(), top / v_ref_));
     }
     for (const IntendedEpisode& e : in.episodes) {
+      if (!episode_free(e)) continue;
       const bool frozen = gaps_[e.gap].end <= frozen_until_ + 1e-9;
       for (int k = 0; k < 2; ++k) {
         lo.push_back(frozen ? (k ? e.wake : e.onset) : gaps_[e.gap].start);
         hi.push_back(frozen ? (k ? e.wake : e.onset) : gaps_[e.gap].end);
       }
     }
+  }
+
+  // The effective episodes of `base` over the whole window; keeps the states that `base` reaches
+  // at every knot, from which focus() starts its spans.
+  std::vector<PlannedEpisode> run_base(const TunableInput& base) {
+    unfocus();
+    std::vector<PlannedEpisode> eff;
+    run_.forward(base, &eff, false);
+    base_states_ = run_.knot_states();
+    return eff;
+  }
+
+  // Focuses later runs on the span that the trials of free gap `gap` can change, from the state
+  // that the last run_base() reached where the span starts: the variables are those of the gap
+  // and of the gaps that start within kSpanFreeHours of its end (with the light cells between
+  // them, and those of the required wakefulness before it); the runs cover the span from the
+  // start of that required wakefulness to kSpanLookaheadHours past the last free gap. That is the
+  // terminal treatment: what a trial does to the hours after the span is not seen by its search,
+  // only by whole_objective(), which accepts or rejects what the search found.
+  void focus(int gap) {
+    if (!spans_) return;  // the whole window, every variable (PlanOptimizerOptions::per_gap_spans)
+    const std::vector<double>& knots = run_.knots();
+    const FreeGap& g = gaps_[gap];
+    size_t first = 0;  // the last knot before the gap's start ...
+    while (first + 1 < knots.size() && knots[first + 1] < g.start - 1e-9) ++first;
+    // ... back to the start of its required wakefulness (knot 0 for a gap that starts the window)
+    if (g.start <= 1e-9 || !run_.in_required_wake(first)) {
+      first = 0;
+    } else {
+      while (first > 0 && run_.in_required_wake(first - 1)) --first;
+    }
+    size_t last_gap = static_cast<size_t>(gap);
+    while (last_gap + 1 < gaps_.size() && gaps_[last_gap + 1].start < g.end + kSpanFreeHours)
+      ++last_gap;
+    const double free_until = gaps_[last_gap].end;
+    size_t end = first + 1;
+    while (end < run_.grid_steps() && knots[end] < free_until + kSpanLookaheadHours - 1e-9) ++end;
+    span_first_knot_ = first;
+    run_.set_span(first, end, base_states_[first]);
+    span_from_ = knots[first];
+    span_until_ = free_until;
+    set_free_groups();
+  }
+  void unfocus() {
+    span_first_knot_ = 0;
+    run_.clear_span();
+    span_from_ = -std::numeric_limits<double>::infinity();
+    span_until_ = std::numeric_limits<double>::infinity();
+    set_free_groups();
+  }
+  bool focused() const { return std::isfinite(span_from_); }
+  // J over the whole window of `in`, which differs from the base of the focused span inside it
+  // only: run from the span's start to the window's end.
+  double whole_objective(const TunableInput& in) {
+    const TunableScheduleRun::Span span = run_.span();
+    run_.set_span(span_first_knot_, run_.grid_steps(), base_states_[span_first_knot_], true);
+    ++evaluations;
+    const double J = run_.forward(in, nullptr, false);
+    run_.set_span(span.first_knot, span.end_knot, span.start);
+    return J;
   }
 
   // J and its gradient with respect to the variables.
@@ -103,13 +182,16 @@ class Problem {
     const double J = run_.forward(in, nullptr, grad != nullptr);
     if (grad) {
       const TunableGradient g = run_.gradient(in);
-      const size_t C = groups_.cells.size();
-      for (size_t i = 0; i < C; ++i) grad[i] = 0.0;
-      for (size_t i = 0; i < in.drive.size(); ++i)
-        grad[groups_.group_of_cell[i]] += g.drive[i] * v_ref_;
+      size_t i = 0;
+      for (int group : free_groups_) {
+        grad[i] = 0.0;
+        for (int c : groups_.cells[group]) grad[i] += g.drive[c] * v_ref_;
+        ++i;
+      }
       for (size_t e = 0; e < in.episodes.size(); ++e) {
-        grad[C + 2 * e] = g.onset[e];
-        grad[C + 2 * e + 1] = g.wake[e];
+        if (!episode_free(in.episodes[e])) continue;
+        grad[i++] = g.onset[e];
+        grad[i++] = g.wake[e];
       }
     }
     return J;
@@ -124,23 +206,34 @@ class Problem {
     return eff;
   }
 
+  // (Focused, only the free gaps' episodes are replaced, and only the free light is changed.)
   TunableInput project(const TunableInput& in) {
     std::vector<PlannedEpisode> eff = effective(in);
     TunableInput out;
     out.drive = in.drive;
+    for (const IntendedEpisode& e : in.episodes)
+      if (!episode_free(e)) out.episodes.push_back(e);
     for (const PlannedEpisode& e : eff) {
       int gap = -1;
       for (size_t g = 0; g < gaps_.size(); ++g)
         if (e.onset >= gaps_[g].start - 1e-9 && e.onset < gaps_[g].end) gap = static_cast<int>(g);
       if (gap < 0) continue;
       const EpisodeKind kind = e.source >= 0 ? in.episodes[e.source].kind : EpisodeKind::kMain;
-      out.episodes.push_back({gap, e.onset, e.wake, kind});
+      const IntendedEpisode adopted{gap, e.onset, e.wake, kind};
+      if (episode_free(adopted)) out.episodes.push_back(adopted);
     }
+    std::stable_sort(out.episodes.begin(), out.episodes.end(),
+                     [](const IntendedEpisode& a, const IntendedEpisode& b) {
+                       return a.gap != b.gap ? a.gap < b.gap : a.onset < b.onset;
+                     });
     if (!ctx_.problem.naps) out.episodes = drop_naps(ctx_.problem, out.episodes);
     // The light advice rules for the episodes as they happen (no-op for the free problem).
     if (has_light_advice_constraints(ctx_.problem)) {
       label_naps(ctx_.problem, eff);  // the wind-down is before main sleeps only
       make_light_followable(ctx_.problem, groups_, ctx_.model, eff, out.drive);
+      if (focused())
+        for (size_t c = 0; c < out.drive.size(); ++c)
+          if (!group_free(groups_.group_of_cell[c])) out.drive[c] = in.drive[c];
     }
     return out;
   }
@@ -149,7 +242,7 @@ class Problem {
   void make_followable(TunableInput& in, const std::vector<PlannedEpisode>& sleeps) const {
     make_light_followable(ctx_.problem, groups_, ctx_.model, sleeps, in.drive);
   }
-  size_t light_variables() const { return groups_.cells.size(); }
+  size_t light_variables() const { return free_groups_.size(); }
   // Every variable wholly before `t` keeps its value in later local runs (the recovery phase).
   void freeze_before(double t) { frozen_until_ = t; }
 
@@ -188,6 +281,26 @@ class Problem {
   LightGroups groups_;
   double v_ref_ = 0.0;
   double frozen_until_ = -std::numeric_limits<double>::infinity();
+  // The focused span's free hours [span_from_, span_until_] (infinite: not focused) and the light
+  // groups wholly inside them.
+  double span_from_ = 0.0, span_until_ = 0.0;
+  std::vector<int> free_groups_;
+  std::vector<TunableScheduleRun::SpanStart> base_states_;  // of the last run_base()
+  size_t span_first_knot_ = 0;
+  bool spans_;  // focus() focuses (PlanOptimizerOptions::per_gap_spans)
+
+  bool group_free(int g) const {
+    return ctx_.problem.light[groups_.cells[g].front()].start >= span_from_ - 1e-9 &&
+           ctx_.problem.light[groups_.cells[g].back()].end <= span_until_ + 1e-9;
+  }
+  bool episode_free(const IntendedEpisode& e) const {
+    return gaps_[e.gap].start >= span_from_ - 1e-9 && gaps_[e.gap].end <= span_until_ + 1e-9;
+  }
+  void set_free_groups() {
+    free_groups_.clear();
+    for (size_t g = 0; g < groups_.cells.size(); ++g)
+      if (group_free(static_cast<int>(g))) free_groups_.push_back(static_cast<int>(g));
+  }
 };
 
 // Shared state of a whole optimization: budget, progress, cancellation, best point.
@@ -211,9 +324,13 @@ struct Search {
   double local_best = -std::numeric_limits<double>::infinity();
   TunableInput local_input;
 
+  // While the problem is focused on a span (gap_by_gap), the values offered are of the span only:
+  // they count for the local search, not as the window's best.
+  bool span_only = false;
+
   void begin_local() { local_best = -std::numeric_limits<double>::infinity(); }
   void offer(double J, const TunableInput& in) {
-    if (J > best) {
+    if (!span_only && J > best) {
       best = J;
       best_input = in;
     }
@@ -224,9 +341,12 @@ struct Search {
   }
   void tick() {
     ++iterations;
-    if (o.progress) o.progress({iterations, best, 0.0, days_total});
+    if (o.progress) o.progress({iterations, best, days_planned, days_total});
   }
   double days_total = 0.0;  // the plan window's length, for the progress [days]
+  // The progress's days planned: in the last per-gap pass, the days before the gap it searches
+  // (what remains after it is the light-by-gradient-sign pass and the final pass).
+  double days_planned = 0.0;
 };
 
 // --- the default method: MMA (NLopt, Svanberg's method of moving asymptotes) within bounds,
@@ -628,15 +748,43 @@ TunableInput recovery_tail(Problem& problem, Search& search, const TunableInput&
 
 // Improves `best` free gap by free gap: a local search of `budget` evaluations from each of
 // trials(gap, base), where base is the plan reached so far; a trial that improves becomes the base
-// of the next gap's trials.
+// of the next gap's trials. Each trial's search covers only the span it can change
+// (Problem::focus), so a pass costs about gaps x span rather than gaps x horizon; what it found is
+// then run over the whole window, and kept only if the whole window's objective improved.
 template <class Trials>
 TunableInput gap_by_gap(Problem& problem, Search& search, TunableInput best, double* best_J,
                         int budget, const Trials& trials) {
-  const size_t gaps = free_gaps(problem.context().problem).size();
-  for (size_t g = 0; g < gaps; ++g) {
+  const PlanProblem& p = problem.context().problem;
+  const size_t gaps = free_gaps(p).size();
+  std::vector<PlannedEpisode> sleeps;  // of `best`, run again only when a trial replaced it
+  bool ran_best = false;
+  for (size_t g = 0; g < gaps && !search.should_stop(); ++g) {
     const TunableInput base = best;
-    for (const TunableInput& start : trials(static_cast<int>(g), base))
-      try_start(problem, search, start, budget, &best, best_J);
+    if (!ran_best) sleeps = problem.run_base(base);
+    ran_best = true;
+    const std::vector<TunableInput> starts = trials(static_cast<int>(g), base, sleeps);
+    if (starts.empty()) continue;
+    problem.focus(static_cast<int>(g));
+    for (const TunableInput& start : starts) {
+      if (search.should_stop()) break;
+      TunableInput x = start;
+      if (!p.naps) x.episodes = drop_naps(p, x.episodes);
+      search.begin_local();
+      search.span_only = true;
+      bool converged = false;
+      local_search(problem, search, x, budget, &converged);
+      search.span_only = false;
+      if (!(search.local_best > -std::numeric_limits<double>::infinity())) continue;
+      const TunableInput candidate = problem.project(search.local_input);
+      const double J = problem.whole_objective(candidate);
+      if (J > *best_J) {
+        *best_J = J;
+        best = candidate;
+        search.offer(J, candidate);
+        ran_best = false;
+      }
+    }
+    problem.unfocus();
   }
   return best;
 }
@@ -651,7 +799,8 @@ std::vector<NamedInput> thorough_search(Problem& problem, Search& search, Tunabl
   double best_J = search.best;
   std::vector<NamedInput> candidates = {{best, best_name}};
   best = gap_by_gap(
-      problem, search, best, &best_J, kThoroughLocalBudget, [&](int g, const TunableInput& base) {
+      problem, search, best, &best_J, kThoroughLocalBudget,
+      [&](int g, const TunableInput& base, const std::vector<PlannedEpisode>&) {
         std::vector<TunableInput> trials;
         for (const std::vector<IntendedEpisode>& st : gap_structures(gaps[g], g, p.naps))
           trials.push_back(with_gap_structure(base, g, st));
@@ -792,17 +941,22 @@ void latest_sleep_passes(SearchState& s) {
   const TunableInput halving_best = s.search.best_input;
   const std::string halving_name = s.best_name;
   const std::vector<FreeGap> gaps = free_gaps(s.problem);
+  // The per-gap passes have a budget of their own (each trial is searched over its span only):
+  // the starts' budget does not decide how many gaps get their trials.
+  s.search.limit += 2 * kLatestSleepBudget * static_cast<int>(gaps.size());
   for (const bool continue_light : {false, true}) {
     const std::string name =
         halving_name + (continue_light ? " + latest sleep, light continued" : " + latest sleep");
     double best_J = before;
     const TunableInput polished =
         gap_by_gap(s.model, s.search, halving_best, &best_J, kLatestSleepBudget,
-                   [&](int g, const TunableInput& base) {
+                   [&](int g, const TunableInput& base,
+                       const std::vector<PlannedEpisode>& sleeps) {
+                     if (continue_light)
+                       s.search.days_planned = std::max(s.search.days_planned, gaps[g].start / 24.0);
                      if (gaps[g].end <= s.scope.searched_until + 1e-9 ||
                          gaps[g].start >= s.scope.per_gap_until)
                        return std::vector<TunableInput>{};
-                     const std::vector<PlannedEpisode> sleeps = s.model.effective(base);
                      if (holds_latest_sleep(s, gaps, g, sleeps)) return std::vector<TunableInput>{};
                      const TunableInput from =
                          continue_light ? s.model.light_continued_into_sleep(base, sleeps) : base;
@@ -896,10 +1050,15 @@ TunableInput own_sleep_at_final_step(const PlanContext& ctx, const PlanProblem& 
 // The final pass (1-minute step, comfort windows re-enforced, whole seconds) can move a plan a
 // little, or more when it drops a sleep that became a nap; of the best point and the other
 // candidates, keep the best after it. The default tries the others only if the best one lost more
-// than 1% (of |J|, at least 0.1) there; thorough tries them all. A plan optimized at the coarse
-// step can also hold an onset at a shift's end with D_v just above 2.46 there, which the final
-// step puts just below (the worker must then stay awake for hours): if the final pass lost that
-// much, the model's own sleep (at the final step, habitual light) is tried as well.
+// than kFinalPassLoss (of |J|, at least 0.1) there; thorough tries them all. A plan optimized at
+// the coarse step can also hold an onset at a shift's end with D_v just above 2.46 there, which
+// the final step puts just below (the worker must then stay awake for hours): if the final pass
+// lost that much, the model's own sleep (at the final step, habitual light) is tried as well, and
+// then the first start (the periodic guess) as it is.
+// At 1 % a 7-day random roster (plan_properties_test, seed 129) kept a plan that lost 0.6 % there
+// and ended below the periodic guess the search started from.
+constexpr double kFinalPassLoss = 0.002;
+
 void final_pass(SearchState& s) {
   const PlanProblem& p = s.problem;
   const PlanOptimizerOptions& o = s.options;
@@ -915,7 +1074,8 @@ void final_pass(SearchState& s) {
   };
   bool first = true;
   auto lost_in_final_pass = [&] {
-    return s.out.metrics.objective < s.search.best - std::max(0.1, 0.01 * std::fabs(s.search.best));
+    return s.out.metrics.objective <
+           s.search.best - std::max(0.1, kFinalPassLoss * std::fabs(s.search.best));
   };
   auto finalize = [&](const TunableInput& f, const std::string& name) {
     PlanSchedule sched = finalize_followable(s.ctx, s.model, f, o);
@@ -931,9 +1091,12 @@ void final_pass(SearchState& s) {
     if (!first && !thorough && !lost_in_final_pass()) break;
     finalize(s.model.project(recovery.apply(f.input, &s.out.evaluations)), f.name);
   }
-  if (thorough || lost_in_final_pass())
+  if (thorough || lost_in_final_pass()) {
     finalize(recovery.apply(own_sleep_at_final_step(s.ctx, p, o), &s.out.evaluations),
              "spontaneous sleep at the final step");
+    // The first start itself (the periodic guess), which the search began from.
+    if (lost_in_final_pass()) finalize(s.model.project(s.starts[0].input), s.starts[0].name);
+  }
 }
 
 }  // namespace

@@ -62,6 +62,7 @@ TunableScheduleRun::TunableScheduleRun(const PlanProblem& problem, const HybridP
   knot_recovery_weight_.resize(n);
   knot_recovery_night_weight_.resize(n);
   knot_gap_.resize(n);
+  knot_states_.resize(knots_.size());
   const std::vector<Interval> awake = required_wake(problem);
   const RecoveryWindows recovery = recovery_windows(problem);
   size_t cell = 0, shift = 0, wake = 0, gap = 0, rec = 0, night = 0;
@@ -108,18 +109,20 @@ class TunableScheduleRun::Walker {
         round_(round) {}
 
   double walk() {
-    X_ = r_.start_;
-    beta_ = r_.start_beta_;
-    J_ = 0.0;
+    const size_t first = r_.first_knot_;
+    X_ = first == 0 ? r_.start_ : r_.span_start_.state;
+    beta_ = first == 0 ? r_.start_beta_ : r_.span_start_.beta;
+    J_ = first > 0 && r_.whole_objective_ ? r_.span_start_.J_before : 0.0;
     if (record_) {
       r_.steps_.clear();
       r_.events_.clear();
     }
     if (out_) out_->clear();
-    const size_t n = r_.knots_.size() ? r_.knots_.size() - 1 : 0;
+    const size_t n = r_.end_knot_ > 0 ? r_.end_knot_ : r_.knots_.size() ? r_.knots_.size() - 1 : 0;
     int current_gap = -2;
     Node at = {};  // node of the current time tc
-    for (size_t k = 0; k < n; ++k) {
+    for (size_t k = first; k < n; ++k) {
+      r_.knot_states_[k] = {X_, beta_, J_};
       const double t = r_.knots_[k], t1 = r_.knots_[k + 1];
       const int cell = r_.knot_cell_[k];
       alpha_ =
@@ -192,7 +195,8 @@ class TunableScheduleRun::Walker {
       }
       at = {};
     }
-    if (beta_ == 1) close_episode(r_.knots_.back(), SwitchCause::kWindowEnd);
+    if (beta_ == 1) close_episode(r_.knots_[n], SwitchCause::kWindowEnd);
+    if (n < r_.knot_states_.size()) r_.knot_states_[n] = {X_, beta_, J_};
     return J_;
   }
 
@@ -409,6 +413,20 @@ class TunableScheduleRun::Walker {
   int gap_ = -1, pending_ = -1, episode_ = -1;
   bool armed_ = false;
 };
+
+void TunableScheduleRun::set_span(size_t first_knot, size_t end_knot, const SpanStart& start,
+                                  bool whole_objective) {
+  first_knot_ = first_knot;
+  end_knot_ = std::max(end_knot, first_knot + 1);
+  span_start_ = start;
+  whole_objective_ = whole_objective;
+}
+
+void TunableScheduleRun::clear_span() {
+  first_knot_ = 0;
+  end_knot_ = 0;
+  whole_objective_ = false;
+}
 
 double TunableScheduleRun::forward(const TunableInput& input,
                                    std::vector<PlannedEpisode>* effective, bool record,

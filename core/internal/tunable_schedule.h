@@ -87,6 +87,36 @@ class TunableScheduleRun {
   // The exact gradient of the last recorded forward run.
   TunableGradient gradient(const TunableInput& input) const;
 
+  // A span of the knot grid that later runs cover instead of the whole window (the optimizer's
+  // per-gap trials: what a trial changes cannot act before its span starts, so the run starts
+  // there from the state the plan being improved reaches). `first_knot` must lie in required
+  // wakefulness (or be knot 0), where the worker is awake whatever came before and the state of
+  // the schedule is the model state alone. forward() then returns J over the span only and its
+  // effective episodes are those of the span; gradient() is that of J over the span (zero for
+  // every input outside it, the truncation at the span's end being the terminal treatment).
+  struct SpanStart {
+    HybridPrModel::State state{};
+    int beta = 0;
+    double J_before = 0.0;  // the objective accumulated before the knot
+  };
+  // With `whole_objective`, J counts start.J_before too: a span to the grid's end then gives the
+  // whole window's J at the cost of the span only.
+  void set_span(size_t first_knot, size_t end_knot, const SpanStart& start,
+                bool whole_objective = false);
+  size_t grid_steps() const { return knots_.empty() ? 0 : knots_.size() - 1; }
+  struct Span {
+    size_t first_knot = 0, end_knot = 0;  // end_knot 0: the whole grid
+    SpanStart start;
+    bool whole_objective = false;
+  };
+  Span span() const { return {first_knot_, end_knot_, span_start_, whole_objective_}; }
+  void clear_span();
+  // The state at every knot (before its decisions) of the last forward run that covered it.
+  const std::vector<SpanStart>& knot_states() const { return knot_states_; }
+  const std::vector<double>& knots() const { return knots_; }
+  // Is the step from `knot` in required wakefulness (a valid span start)?
+  bool in_required_wake(size_t knot) const { return knot_gap_[knot] < 0; }
+
   const std::vector<FreeGap>& gaps() const { return gaps_; }
   static double drive_from_lux(double lux, const HybridPrModel& m);
   static double lux_from_drive(double v, const HybridPrModel& m);
@@ -133,6 +163,13 @@ class TunableScheduleRun {
 
   std::vector<Step> steps_;
   std::vector<Event> events_;
+
+  // The knots forward() covers, [first_knot_, end_knot_), and the state at first_knot_.
+  size_t first_knot_ = 0;
+  size_t end_knot_ = 0;  // 0: the whole grid
+  SpanStart span_start_;
+  bool whole_objective_ = false;
+  std::vector<SpanStart> knot_states_;  // per knot, of the last run that covered it
 };
 
 }  // namespace vigil

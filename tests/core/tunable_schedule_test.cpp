@@ -117,3 +117,79 @@ TEST_CASE("tunable schedule: adjoint gradient matches central differences", "[op
     }
   }
 }
+
+// The per-gap trials' spans (Problem::focus in plan_optimizer.cpp): a run over a span of the knot
+// grid, started from the state a whole run reached at its first knot, must be that whole run
+// restricted to the span (objective, episodes), a span to the grid's end with the objective before
+// it must give the whole window's objective of an input changed only inside the span, and its
+// adjoint must be the gradient of the span's objective.
+TEST_CASE("tunable schedule: span runs restrict the whole run, with an exact adjoint", "[optimizer][gradient]") {
+  Fixture f(PlanObjective::kShiftAlertness, 0.25);
+  TunableScheduleRun run(f.problem, f.model, f.start.state, f.start.beta, f.knots);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  TunableInput in;
+  for (size_t i = 0; i < f.problem.light.size(); ++i) in.drive.push_back(std::sqrt(150.0) * (0.05 + 0.9 * U(rng)));
+  const auto gaps = free_gaps(f.problem);
+  for (size_t g = 0; g < gaps.size(); ++g)
+    if (gaps[g].after_shift) in.episodes.push_back({int(g), gaps[g].start + 0.5 + U(rng), gaps[g].start + 6.0 + U(rng), EpisodeKind::kMain});
+  std::vector<PlannedEpisode> whole_eff;
+  const double J_whole = run.forward(in, &whole_eff, false);
+  const std::vector<TunableScheduleRun::SpanStart> states = run.knot_states();
+  const std::vector<double>& knots = run.knots();
+  // From the second shift's start (required wakefulness) to the third shift's end.
+  auto knot_at = [&](double t) {
+    size_t k = 0;
+    while (k + 1 < knots.size() && knots[k] < t - 1e-9) ++k;
+    REQUIRE(std::fabs(knots[k] - t) < 1e-9);
+    return k;
+  };
+  const size_t first = knot_at(f.problem.shifts[1].start), end = knot_at(f.problem.shifts[2].end);
+  REQUIRE(run.in_required_wake(first));
+
+  run.set_span(first, end, states[first]);
+  std::vector<PlannedEpisode> span_eff;
+  const double J_span = run.forward(in, &span_eff, true);
+  CHECK(J_span == Approx(states[end].J_before - states[first].J_before).epsilon(1e-12));
+  CHECK(J_span > 1.0);  // the span holds two shifts' alertness, not nothing
+  std::vector<PlannedEpisode> expected;
+  for (const PlannedEpisode& e : whole_eff)
+    if (e.onset >= knots[first] && e.wake <= knots[end]) expected.push_back(e);
+  REQUIRE(span_eff.size() == expected.size());
+  REQUIRE(!expected.empty());
+  for (size_t i = 0; i < expected.size(); ++i) {
+    CHECK(span_eff[i].onset == Approx(expected[i].onset).margin(1e-12));
+    CHECK(span_eff[i].wake == Approx(expected[i].wake).margin(1e-12));
+  }
+
+  // The adjoint of the span's objective: zero before the span, central differences inside it.
+  const TunableGradient g = run.gradient(in);
+  int inside = 0;
+  for (size_t i = 0; i < in.drive.size(); i += 5) {
+    const LightCell& c = f.problem.light[i];
+    if (c.end <= knots[first] + 1e-9) {
+      CHECK(g.drive[i] == 0.0);
+      continue;
+    }
+    if (c.start >= knots[end] - 1e-9) continue;
+    TunableInput a = in, b = in;
+    a.drive[i] += 1e-5;
+    b.drive[i] -= 1e-5;
+    const double fd = (run.forward(a, nullptr, false) - run.forward(b, nullptr, false)) / 2e-5;
+    INFO("cell " << i << " adjoint " << g.drive[i] << " fd " << fd);
+    CHECK(rel_err(g.drive[i], fd) < 1e-4);
+    ++inside;
+  }
+  CHECK(inside > 5);
+
+  // An input changed inside the span only: the span to the grid's end, with the objective before
+  // it, is the whole run of that input.
+  TunableInput changed = in;
+  for (size_t i = 0; i < changed.drive.size(); ++i)
+    if (f.problem.light[i].start >= knots[first] - 1e-9) changed.drive[i] *= 0.5;
+  run.clear_span();
+  const double J_changed = run.forward(changed, nullptr, false);
+  CHECK(std::fabs(J_changed - J_whole) > 1e-3);  // the change matters
+  run.set_span(first, run.grid_steps(), states[first], true);
+  CHECK(run.forward(changed, nullptr, false) == Approx(J_changed).epsilon(1e-12));
+}
