@@ -106,6 +106,40 @@ TEST_CASE("optimizer: the default method reaches at least the paper's gradient d
 // per-gap passes grow with the number of free gaps, and a plan that runs out of budget is returned
 // with termination kIterationLimit and the API's budget warning (about 2100 evaluations here
 // against 4000; docs/benchmarks.md).
+TEST_CASE("optimizer: a nine-week rotating roster is searched whole and exactly, with progress in days",
+          "[optimizer]") {
+  // Two days 07:00-15:00, two evenings 15:00-23:00, two nights 23:00-07:00, two off, from 08:00.
+  PlanProblem p;
+  p.duration_hours = 24.0 * 63;
+  p.clock_hour_at_start = 8.0;
+  for (int d = 0; d < 63; ++d) {
+    const double clock = d % 8 < 2 ? 7.0 : d % 8 < 4 ? 15.0 : d % 8 < 6 ? 23.0 : -1.0;
+    const double start = 24.0 * d + clock - 8.0;
+    if (clock >= 0 && start >= 0 && start + 8.0 <= p.duration_hours) p.shifts.push_back({start, start + 8.0});
+  }
+  p.light = build_light_cells(p.duration_hours, 0.25, 150.0, {}, p.habitual_light, p.clock_hour_at_start);
+  PlanOptimizerOptions o;
+  std::vector<PlanProgress> seen;
+  o.progress = [&](const PlanProgress& pr) { seen.push_back(pr); };
+  const PlanOutcome out = optimize_plan(p, o);
+  INFO(out.evaluations << " evaluations, structure " << out.structure);
+  CHECK(out.termination == PlanTermination::kConverged);
+  CHECK(out.windows == 1);
+  check_constraints(p, out.schedule);
+  // The per-gap trials searched spans; the plan and its figures are one causal run of the window.
+  CHECK(evaluate_schedule(p, out.schedule).objective == Approx(out.metrics.objective).epsilon(1e-9));
+  CHECK(out.metrics.objective > evaluate_schedule(p, spontaneous_schedule(p)).objective + 20.0);
+  REQUIRE(!seen.empty());
+  bool midway = false;
+  for (size_t i = 1; i < seen.size(); ++i) {
+    CHECK(seen[i].days_planned >= seen[i - 1].days_planned);
+    midway = midway || (seen[i].days_planned > 20.0 && seen[i].days_planned < 63.0);
+  }
+  CHECK(seen.front().days_planned == 0.0);
+  CHECK(seen.back().days_total == Approx(63.0));
+  CHECK(midway);  // the last per-gap pass reports the days before the gap it is searching
+}
+
 TEST_CASE("optimizer: a three-week night roster converges within the default budget", "[optimizer]") {
   const PlanProblem p = paper::night_roster(21);
   const PlanOptimizerOptions o;
