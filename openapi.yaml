@@ -2141,7 +2141,7 @@ components:
             converged: {type: boolean}
             termination: {type: string, enum: [converged, iteration_limit, cancelled]}
             seconds: {type: number}
-            structure: {type: string, description: "Which search produced the returned plan: its start (periodic guess, spontaneous sleep, latest sleep; \"+ latest sleep\" when the per-gap pass improved it, \"+ latest sleep, light continued\" when its pass with the evening light continued into the later-freed hours did better, \"+ light by gradient sign\" when the last pass did), structure search (thorough), or spontaneous sleep at the final step."}
+            structure: {type: string, description: "Which search produced the returned plan: its start (periodic guess, spontaneous sleep, latest sleep; \"+ latest sleep\" when the per-gap pass improved it, \"+ latest sleep, light continued\" when its pass with the evening light continued into the later-freed hours did better, \"+ light by gradient sign\" when the last pass did), structure search (thorough), or spontaneous sleep at the final step; for a plan window over 28 days \"receding horizon, N windows (the first from ...)\", naming the first window's search."}
         entrainment:
           type: object
           properties:
@@ -2300,9 +2300,10 @@ components:
                     minimum: 0
                     description: |
                       Days of the worker's plan window (preparation days included) planned so
-                      far: the days before the free gap that the optimizer's last per-gap pass is
-                      searching (0 before that pass; after it only a light pass and the final pass
-                      remain), days_total once the worker is done.
+                      far: over 28 days, the receding-horizon windows kept so far; up to 28 days
+                      (searched whole), the days before the free gap that the optimizer's last
+                      per-gap pass is searching (0 before that pass; after it only a light pass and
+                      the final pass remain); days_total once the worker is done.
                   days_total: {type: number, minimum: 0, description: "The length of the worker's plan window, preparation included, in days."}
                   objective:
                     $ref: '#/components/schemas/NumberOrNull'

@@ -68,13 +68,13 @@ struct PlanOptimizerOptions {
   // ones in windows of window_days kept and overlap_days searched beyond them (the look-ahead that
   // keeps the kept days from being planned as if the roster ended there; 3 days lose 14-40 % on
   // rotating rosters, whose nights need a week of preparation). A horizon up to window_days +
-  // overlap_days + kWindowSlackDays (1) is one window. Since the per-gap trials are searched over
-  // their span only (plan_optimizer.cpp, gap_by_gap), the whole-horizon search is both cheaper
-  // and better than the windows up to the plan window limit (92 days; at 90 days: 13-28 % less
-  // CPU per day, objective -0.2 % .. +7 %; docs/benchmarks.md, "Long rosters"), so by default
-  // every horizon the service accepts is searched whole; windows stay for longer problems built
-  // in code.
-  double whole_horizon_days = 92.0;
+  // overlap_days + kWindowSlackDays (1) is one window. With per-gap span trials the whole-horizon
+  // search got cheaper than the windows at 56-90 days (13-28 % less CPU per day on the bench's
+  // paper problem, objectives -0.3 % .. +7 %), but on a worker's-life roster of 12-hour shifts
+  // (two days, two nights, four off) it lost 8 % at 84 days and 1.9 % at 45, where its halving over
+  // the starts no longer converged and the windows choose their start afresh from each window's
+  // state (docs/science.md, "Long rosters"): the windows stay the default beyond 28 days.
+  double whole_horizon_days = 28.0;
   double window_days = 7.0;
   double overlap_days = 7.0;
   // Windows after the first start from the window before's plan over their overlap (with the

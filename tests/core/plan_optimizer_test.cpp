@@ -106,7 +106,7 @@ TEST_CASE("optimizer: the default method reaches at least the paper's gradient d
 // per-gap passes grow with the number of free gaps, and a plan that runs out of budget is returned
 // with termination kIterationLimit and the API's budget warning (about 2100 evaluations here
 // against 4000; docs/benchmarks.md).
-TEST_CASE("optimizer: a nine-week rotating roster is searched whole and exactly, with progress in days",
+TEST_CASE("optimizer: a nine-week rotating roster searched whole is exact, with progress in days",
           "[optimizer]") {
   // Two days 07:00-15:00, two evenings 15:00-23:00, two nights 23:00-07:00, two off, from 08:00.
   PlanProblem p;
@@ -119,6 +119,7 @@ TEST_CASE("optimizer: a nine-week rotating roster is searched whole and exactly,
   }
   p.light = build_light_cells(p.duration_hours, 0.25, 150.0, {}, p.habitual_light, p.clock_hour_at_start);
   PlanOptimizerOptions o;
+  o.whole_horizon_days = 92;  // no receding-horizon windows (the default beyond 28 days)
   std::vector<PlanProgress> seen;
   o.progress = [&](const PlanProgress& pr) { seen.push_back(pr); };
   const PlanOutcome out = optimize_plan(p, o);

@@ -39,7 +39,6 @@ TEST_CASE("receding horizon: a 40-day roster with a clock change is one exact pl
   // clock from the whole problem's.
   const PlanProblem p = night_weeks(40, {{24.0 * 19 + 18.0, -1.0}});
   PlanOptimizerOptions o;
-  o.whole_horizon_days = 28;  // windows beyond 28 days (the default searches 92 days whole)
   std::vector<PlanProgress> seen;
   o.progress = [&](const PlanProgress& pr) { seen.push_back(pr); };
   const PlanOutcome out = optimize_plan(p, o);
@@ -67,13 +66,9 @@ TEST_CASE("receding horizon: close to the whole-horizon search on a 32-day night
   PlanOptimizerOptions whole;
   whole.search = PlanSearch::kWholeHorizon;
   const PlanOutcome a = optimize_plan(p, whole);
-  PlanOptimizerOptions windows;
-  windows.whole_horizon_days = 28;
-  const PlanOutcome b = optimize_plan(p, windows);
+  const PlanOutcome b = optimize_plan(p, {});
   CHECK(a.windows == 1);
   CHECK(b.windows > 1);
-  // The default searches it whole, as `whole` does.
-  CHECK(optimize_plan(p, {}).metrics.objective == a.metrics.objective);
   check_constraints(p, b.schedule);
   INFO("whole " << a.metrics.objective << ", receding " << b.metrics.objective);
   CHECK(b.metrics.objective >= a.metrics.objective - 0.01 * std::fabs(a.metrics.objective));
