@@ -26,7 +26,8 @@ using Clock = std::chrono::steady_clock;
 // past the last of them. Measured on the bench's long rosters at 28 days against the whole-window
 // trials they replace: 24 + 24 h fell 1.5-2.1 % short (night, rotating, 12-hour), 48 + 72 h still
 // 1.5 % on the rotating roster, whose nights need most of its 8-day cycle of preparation;
-// 144 + 96 h is within -0.3 % .. +0.6 % on every 3-28-day roster, at 2.2-3.4 times less CPU.
+// 144 + 96 h is within -0.3 % .. +0.6 % on every 3-28-day roster, at 1.6-2.4 times less CPU
+// at 28 days.
 constexpr double kSpanFreeHours = 144.0;
 constexpr double kSpanLookaheadHours = 96.0;
 
