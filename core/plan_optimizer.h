@@ -70,7 +70,7 @@ struct PlanOptimizerOptions {
   // rotating rosters, whose nights need a week of preparation). A horizon up to window_days +
   // overlap_days + kWindowSlackDays (1) is one window. With per-gap span trials the whole-horizon
   // search got cheaper than the windows at 56-90 days (13-28 % less CPU per day on the bench's
-  // paper problem, objectives -0.3 % .. +7 %), but on a worker's-life roster of 12-hour shifts
+  // paper problem, objectives -0.2 % .. +7 %), but on a worker's-life roster of 12-hour shifts
   // (two days, two nights, four off) it lost 8 % at 84 days and 1.9 % at 45, where its halving over
   // the starts no longer converged and the windows choose their start afresh from each window's
   // state (docs/science.md, "Long rosters"): the windows stay the default beyond 28 days.
