@@ -151,14 +151,12 @@ class Problem {
     const double free_until = gaps_[last_gap].end;
     size_t end = first + 1;
     while (end < run_.grid_steps() && knots[end] < free_until + kSpanLookaheadHours - 1e-9) ++end;
-    span_first_knot_ = first;
     run_.set_span(first, end, base_states_[first]);
     span_from_ = knots[first];
     span_until_ = free_until;
     set_free_groups();
   }
   void unfocus() {
-    span_first_knot_ = 0;
     run_.clear_span();
     span_from_ = -std::numeric_limits<double>::infinity();
     span_until_ = std::numeric_limits<double>::infinity();
@@ -168,11 +166,12 @@ class Problem {
   // J over the whole window of `in`, which differs from the base of the focused span inside it
   // only: run from the span's start to the window's end.
   double whole_objective(const TunableInput& in) {
-    const TunableScheduleRun::Span span = run_.span();
-    run_.set_span(span_first_knot_, run_.grid_steps(), base_states_[span_first_knot_], true);
+    const TunableScheduleRun::Span span = run_.span();  // first_knot 0 when not focused
+    run_.set_span(span.first_knot, run_.grid_steps(), base_states_[span.first_knot], true);
     ++evaluations;
     const double J = run_.forward(in, nullptr, false);
-    run_.set_span(span.first_knot, span.end_knot, span.start);
+    if (span.end_knot > 0) run_.set_span(span.first_knot, span.end_knot, span.start);
+    else run_.clear_span();
     return J;
   }
 
@@ -287,7 +286,6 @@ class Problem {
   double span_from_ = 0.0, span_until_ = 0.0;
   std::vector<int> free_groups_;
   std::vector<TunableScheduleRun::SpanStart> base_states_;  // of the last run_base()
-  size_t span_first_knot_ = 0;
   bool spans_;  // focus() focuses (PlanOptimizerOptions::per_gap_spans)
 
   bool group_free(int g) const {

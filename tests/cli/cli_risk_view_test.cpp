@@ -1,17 +1,16 @@
 // `vigil risk-view` through the real binary: the heat map of an assessment document, its CSV with
 // --csv, and exit status 2 with a message for a plan without per-shift risk and for non-JSON.
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include "tests/support/shell_run.h"
+#include "tests/support/temp_dir.h"
 #include "tests/support/xml_check.h"
 
 namespace fs = std::filesystem;
@@ -19,24 +18,14 @@ using nlohmann::json;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-int run_shell(const std::string& cmd) {
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using vigil::test::run_shell;
+using vigil::test::slurp;
 
 }  // namespace
 
 TEST_CASE("vigil risk-view prints the heat map, or the CSV, of a risk document", "[cli][risk_views]") {
-  const fs::path dir = fs::temp_directory_path() / ("vigil-risk-view-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const vigil::test::TempDir scratch("vigil-risk-view-");
+  const fs::path& dir = scratch.path;
   const json shift = {{"index", 0},
                       {"start", "2026-03-02T23:00:00+01:00"},
                       {"end", "2026-03-03T07:00:00+01:00"},
@@ -72,5 +61,4 @@ TEST_CASE("vigil risk-view prints the heat map, or the CSV, of a risk document",
   CHECK(slurp(dir / "err.txt").find("no per-shift risk") != std::string::npos);
   std::ofstream(dir / "bad.json") << "not json";
   CHECK(run_shell(binary + "'" + (dir / "bad.json").string() + "' > /dev/null 2> /dev/null") == 2);
-  fs::remove_all(dir);
 }

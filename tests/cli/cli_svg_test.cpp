@@ -1,16 +1,15 @@
 // `vigil optimize --svg DIR` through the real binary: one well-formed figure per worker.
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include "tests/support/shell_run.h"
 #include "tests/support/xml_check.h"
 
 namespace fs = std::filesystem;
@@ -18,17 +17,8 @@ using nlohmann::json;
 
 namespace {
 
-std::string slurp_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-int run_shell(const std::string& cmd) {
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using vigil::test::run_shell;
+using vigil::test::slurp;
 
 }  // namespace
 
@@ -48,18 +38,18 @@ TEST_CASE("vigil optimize --svg writes DIR/<worker>.svg for every worker", "[cli
   const int code =
       run_shell(std::string("'") + VIGIL_BINARY + "' optimize '" + (dir / "request.json").string() + "' --svg '" +
                 out_dir.string() + "' >'" + (dir / "plan.json").string() + "' 2>'" + (dir / "err").string() + "'");
-  INFO(slurp_file(dir / "err"));
+  INFO(slurp(dir / "err"));
   REQUIRE(code == 0);
-  const json plan = json::parse(slurp_file(dir / "plan.json"));
+  const json plan = json::parse(slurp(dir / "plan.json"));
   CHECK(plan["workers"].size() == 2);
   REQUIRE(fs::exists(out_dir / "night-nurse.svg"));
   REQUIRE(fs::exists(out_dir / "_...svg"));
   std::size_t files = 0;
   for (const auto& entry : fs::directory_iterator(out_dir)) files += entry.path().extension() == ".svg";
   CHECK(files == 2);
-  const auto nurse = vigil::test::parse_xml(slurp_file(out_dir / "night-nurse.svg"));
+  const auto nurse = vigil::test::parse_xml(slurp(out_dir / "night-nurse.svg"));
   CHECK(vigil::test::with_class(nurse, "rect", "shift").size() == 3);
-  const auto dots = vigil::test::parse_xml(slurp_file(out_dir / "_...svg"));
+  const auto dots = vigil::test::parse_xml(slurp(out_dir / "_...svg"));
   CHECK(vigil::test::with_class(dots, "rect", "shift").size() == 2);
 
   // An unwritable target: exit status 1 with a message, not a crash.
@@ -68,6 +58,6 @@ TEST_CASE("vigil optimize --svg writes DIR/<worker>.svg for every worker", "[cli
       run_shell(std::string("'") + VIGIL_BINARY + "' optimize '" + (dir / "request.json").string() + "' --svg '" +
                 (dir / "a-file").string() + "' >/dev/null 2>'" + (dir / "err2").string() + "'");
   CHECK(bad == 1);
-  CHECK_THAT(slurp_file(dir / "err2"), Catch::Contains("cannot create"));
+  CHECK_THAT(slurp(dir / "err2"), Catch::Contains("cannot create"));
   fs::remove_all(dir);
 }

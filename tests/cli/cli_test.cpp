@@ -13,6 +13,8 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include "tests/support/shell_run.h"
+
 using nlohmann::json;
 namespace fs = std::filesystem;
 
@@ -23,12 +25,7 @@ struct Run {
   std::string out, err;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using vigil::test::slurp;
 
 // A scratch directory per test case, removed afterwards.
 class Scratch {

@@ -15,6 +15,7 @@
 #include "server/http/conditional_get.h"
 #include "server/observability/http_metrics.h"
 #include "server/routes/router.h"
+#include "tests/support/routed_response.h"
 #include "server/plans/plan_service.h"
 
 using nlohmann::json;
@@ -29,11 +30,7 @@ using vigil::server::Routed;
 
 namespace {
 
-std::string header(const HttpResponse& r, const std::string& name) {
-  for (const auto& [n, v] : r.headers)
-    if (n == name) return v;
-  return "";
-}
+using vigil::test::header;
 
 HttpResponse tagged(const std::string& etag) {
   HttpResponse r;

@@ -14,6 +14,7 @@
 #include "server/observability/http_metrics.h"
 #include "server/plans/plan_service.h"
 #include "server/routes/router.h"
+#include "tests/support/routed_response.h"
 #include "server/store/memory/memory_plan_store.h"
 
 using nlohmann::json;
@@ -87,24 +88,12 @@ struct Fixture {
     r.content_type = body.empty() ? "" : "application/json";
     r.accept = accept;
     r.body = body;
-    auto routed = router.route(r);
-    HttpResponse response;
-    if (auto* d = std::get_if<DeferredWork>(&routed.action)) response = d->work();
-    else response = std::get<HttpResponse>(routed.action);
-    return vigil::server::finish_response(std::move(response), routed.finish);
+    return vigil::test::as_sent(router.route(r));
   }
-  void wait_until_finished(const std::string& id) {
-    for (int i = 0; i < 300 && !vigil::server::is_finished(plans.get(id)->status); ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    REQUIRE(vigil::server::is_finished(plans.get(id)->status));
-  }
+  void wait_until_finished(const std::string& id) { vigil::test::wait_until_finished(plans, id); }
 };
 
-std::string header(const HttpResponse& r, const std::string& name) {
-  for (const auto& [n, v] : r.headers)
-    if (n == name) return v;
-  return "";
-}
+using vigil::test::header;
 
 std::size_t count(const std::string& text, const std::string& what) {
   std::size_t n = 0;

@@ -18,6 +18,7 @@
 #include "server/observability/http_metrics.h"
 #include "server/routes/route_table.h"
 #include "server/routes/router.h"
+#include "tests/support/routed_response.h"
 #include "server/plans/plan_service.h"
 #include "tests/support/switchable_store.h"
 
@@ -60,18 +61,8 @@ struct Fixture {
     return router.route(r);
   }
 
-  // The response as the connection sends it: deferred work run inline, then the request's finish
-  // (Vary, rate limits, If-None-Match) applied.
-  static HttpResponse respond(Routed routed) {
-    HttpResponse response;
-    if (auto* d = std::get_if<DeferredWork>(&routed.action)) {
-      response = d->work();
-    } else {
-      REQUIRE(std::holds_alternative<HttpResponse>(routed.action));
-      response = std::get<HttpResponse>(routed.action);
-    }
-    return vigil::server::finish_response(std::move(response), routed.finish);
-  }
+  // The response as the connection sends it.
+  static HttpResponse respond(Routed routed) { return vigil::test::as_sent(std::move(routed)); }
   HttpResponse respond(const std::string& method, const std::string& target, const std::string& body = "",
                        const std::string& content_type = "application/json") {
     return respond(route(method, target, body, content_type));
@@ -89,18 +80,10 @@ struct Fixture {
     r.body = body;
     return respond(r);
   }
-  void wait_until_finished(const std::string& id) {
-    for (int i = 0; i < 300 && !vigil::server::is_finished(plans.get(id)->status); ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    REQUIRE(vigil::server::is_finished(plans.get(id)->status));
-  }
+  void wait_until_finished(const std::string& id) { vigil::test::wait_until_finished(plans, id); }
 };
 
-std::string header(const HttpResponse& r, const std::string& name) {
-  for (const auto& [n, v] : r.headers)
-    if (n == name) return v;
-  return "";
-}
+using vigil::test::header;
 
 // `head` is the answer to HEAD for GET's answer `get`: the same status and headers, GET's
 // Content-Length, no body.

@@ -13,6 +13,7 @@
 
 #include "server/observability/http_metrics.h"
 #include "server/routes/router.h"
+#include "tests/support/routed_response.h"
 #include "server/plans/plan_service.h"
 #include "server/web/web_assets.h"
 
@@ -46,11 +47,7 @@ struct WebFixture {
   }
 };
 
-std::string header(const HttpResponse& r, const std::string& name) {
-  for (const auto& [k, v] : r.headers)
-    if (k == name) return v;
-  return {};
-}
+using vigil::test::header;
 
 std::string source_file(const std::string& relative) {
   std::ifstream in(std::string(VIGIL_SOURCE_DIR) + "/" + relative, std::ios::binary);
