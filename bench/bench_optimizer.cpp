@@ -10,7 +10,12 @@
 //       thorough method's, on those rosters and the roster families;
 //   (e) the default against thorough on rosters of the families that the tests do not plan;
 //   (f) the worker's life (issue 23): cost with commutes, ward light and light rules, and the
-//       recovery term's cost on shift (--worker-life runs only this).
+//       recovery term's cost on shift (--worker-life runs only this);
+//   (g) long rosters of 3-90 days, the search before per-gap spans against the default
+//       (--long-rosters, issue 25);
+//   (h) the cost bound: CPU per worker-day until the search is within 1 % of the default's final
+//       objective, for the default and from each start alone (--cost-bound);
+//   (i) the search's spread: each roster planned K times with tau + k 1e-12 h (--ensemble).
 // Other times are wall-clock medians of repeated runs after a warm-up. The entrained start state is
 // memoized in-process (core/internal/entrainment.h), so every timed run after the warm-up reuses it: the
 // figures are the optimizer's, not the entrainment's (~25 ms once per habitual light and clock).
@@ -21,6 +26,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -227,6 +233,20 @@ Measured measure(const PlanProblem& p, PlanMethod method, int runs) {
   return {median(eq), median(ms), out.metrics.objective, out.metrics.objective - spontaneous};
 }
 
+// The night rosters of 3, 7, 14 and 28 nights and the first kRosterFamilySamples rosters of every
+// family, seeded as tests/core/plan_families_test.cpp: `row(name, problem)` for each.
+template <class Row>
+void for_each_bench_roster(const Row& row) {
+  for (int days : {3, 7, 14, 28}) row("nights x" + std::to_string(days), paper::night_roster(days));
+  for (paper::RosterFamily f : paper::kRosterFamilies) {
+    std::mt19937 rng(paper::kRosterFamilySeed);
+    for (int i = 0; i < paper::kRosterFamilySamples; ++i) {
+      const PlanProblem p = paper::roster_family_roster(f, rng);
+      row(std::string(paper::roster_family_name(f)) + " #" + std::to_string(i) + (p.naps ? " naps" : ""), p);
+    }
+  }
+}
+
 // (d) The cost in the model's own unit, and the default against the thorough search: night rosters
 // of 3, 7, 14 and 28 days, and the roster families of paper/roster_families.h (seeded as in
 // tests/core/plan_families_test.cpp).
@@ -243,14 +263,10 @@ void evaluation_equivalents() {
     std::printf("%-18s %8.3f | %9.0f %9.1f %10.4f %10.4f | %9.0f %9.1f %10.4f %10.4f\n", name.c_str(), unit,
                 d.equivalents, d.ms, d.objective, d.gain, t.equivalents, t.ms, t.objective, t.gain);
   };
-  for (int days : {3, 7, 14, 28}) row("nights x" + std::to_string(days), paper::night_roster(days), days <= 7 ? 5 : 3);
-  for (paper::RosterFamily f : paper::kRosterFamilies) {
-    std::mt19937 rng(paper::kRosterFamilySeed);
-    for (int i = 0; i < paper::kRosterFamilySamples; ++i) {
-      const PlanProblem p = paper::roster_family_roster(f, rng);
-      row(std::string(paper::roster_family_name(f)) + " #" + std::to_string(i) + (p.naps ? " naps" : ""), p, 3);
-    }
-  }
+  for_each_bench_roster([&](const std::string& name, const PlanProblem& p) {
+    const bool short_nights = name.rfind("nights", 0) == 0 && p.duration_hours <= 24.0 * 7;
+    row(name, p, short_nights ? 5 : 3);  // median of 5 runs for 3 and 7 nights, else 3
+  });
 }
 
 // (e) The default against the thorough search on rosters the tests do not plan: kOracleSampleSize
@@ -324,14 +340,7 @@ void worker_life() {
     std::printf("%-18s | %6d %7.2f | %6d %7.2f %10.4f | %6d %7.2f %10.4f | %8.4f %7.3f\n", name.c_str(), fe, fs, le, ls,
                 with.metrics.objective, ne, ns, without.metrics.objective, cost, allowed);
   };
-  for (int days : {3, 7, 14, 28}) row("nights x" + std::to_string(days), paper::night_roster(days));
-  for (paper::RosterFamily f : paper::kRosterFamilies) {
-    std::mt19937 rng(paper::kRosterFamilySeed);
-    for (int i = 0; i < paper::kRosterFamilySamples; ++i) {
-      const PlanProblem p = paper::roster_family_roster(f, rng);
-      row(std::string(paper::roster_family_name(f)) + " #" + std::to_string(i) + (p.naps ? " naps" : ""), p);
-    }
-  }
+  for_each_bench_roster(row);
   std::printf("    largest cost above its allowance: %.4f (<= 0: met on every roster)\n", worst);
 }
 
@@ -464,6 +473,107 @@ void long_rosters(int old_up_to) {
   }
 }
 
+// (h) The cost bound (--cost-bound): per long roster of 7, 14 and 28 days, the CPU per worker-day
+// at which the search's best objective (as optimized, coarse step) first comes within 1 % of the
+// default's final one: for the default, and for the whole search from each start alone
+// (single_start), whose minimum over the starts is what the search would cost if the best start
+// were known beforehand and the search stopped the moment it was within 1 %. Against the target of
+// 12 ms per worker-day.
+void cost_bound() {
+  std::printf(
+      "\n(h) cost bound: CPU ms per worker-day until the best objective is within 1 %% of the default's final one\n"
+      "    (default, then the search from each start alone; 'best' = the cheapest start, known beforehand)\n");
+  std::printf("%-9s %4s | %10s %8s %8s | %s\n", "roster", "days", "J", "ms/d", "to 1 %", "per start: ms/d to 1 % (J at the end)");
+  struct Trace {
+    std::vector<std::pair<double, double>> points;  // (CPU s, best J)
+    double cpu = 0;
+    double best = -INFINITY;
+  };
+  auto traced = [](const PlanProblem& p, int start) {
+    Trace t;
+    PlanOptimizerOptions o;
+    o.single_start = start;
+    const double c0 = thread_cpu_seconds();
+    o.progress = [&](const PlanProgress& pr) {
+      t.points.push_back({thread_cpu_seconds() - c0, pr.objective});
+      t.best = std::max(t.best, pr.objective);
+    };
+    optimize_plan(p, o);
+    t.cpu = thread_cpu_seconds() - c0;
+    return t;
+  };
+  auto to_band = [](const Trace& t, double band) {
+    for (const auto& [cpu, J] : t.points)
+      if (J >= band) return cpu;
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  traced(long_roster(LongKind::kNight, 3), -1);  // warm-up (entrainment memo)
+  for (LongKind kind : kLongKinds) {
+    for (int days : {7, 14, 28}) {
+      const PlanProblem p = long_roster(kind, days);
+      const Trace def = traced(p, -1);
+      const double band = def.best - 0.01 * std::fabs(def.best);
+      std::printf("%-9s %4d | %10.4f %8.1f %8.1f |", long_kind_name(kind), days, def.best, 1e3 * def.cpu / days,
+                  1e3 * to_band(def, band) / days);
+      double best = INFINITY;
+      for (int start = 0; start < 5; ++start) {
+        const Trace one = traced(p, start);
+        const double ms = 1e3 * to_band(one, band) / days;
+        if (ms < best) best = ms;
+        std::printf(" %5.1f (%.2f)", ms, one.best);
+      }
+      std::printf(" | best %5.1f\n", best);
+      std::fflush(stdout);
+    }
+  }
+}
+
+// (i) The search's spread (--ensemble K [WHICH] [MAX_DAYS]): per roster, the default planned K times
+// with the intrinsic period tau moved by k * 1e-12 h (k = 0 .. K-1), a few units in the last place
+// of tau, far below any physiological meaning. The search takes discrete decisions (which start
+// wins, whether a trial is kept) between nearly equal candidates, so the objective it reaches
+// moves by much more than that: the spread is the resolution at which two searches can be told
+// apart on one roster, and the mean is what compares them. WHICH: "long" (the long rosters up to
+// MAX_DAYS), "families" (the night rosters and the family rosters of section (d), and the two
+// rotating rosters of seed 777 that tests/core/plan_families_test.cpp plans), a long kind's name,
+// or "all". Prints mean, min and max J and the mean CPU per day.
+void ensemble(int k, const std::string& which, int max_days) {
+  std::printf(
+      "\n(i) the search's spread: %d plans per roster, tau + k 1e-12 h (k = 0 .. %d); J mean, min, max, (max - min) / |mean|\n",
+      k, k - 1);
+  std::printf("%-18s | %10s %10s %10s %7s | %8s\n", "roster", "J mean", "J min", "J max", "spread", "ms/d");
+  long_run(long_roster(LongKind::kNight, 3), false);  // warm-up (entrainment memo)
+  auto row = [&](const std::string& name, const PlanProblem& problem) {
+    double sum = 0, lo = INFINITY, hi = -INFINITY, cpu = 0;
+    for (int i = 0; i < k; ++i) {
+      PlanProblem p = problem;
+      p.tau_hours += 1e-12 * i;
+      const LongRun r = long_run(p, false);
+      sum += r.objective;
+      lo = std::min(lo, r.objective);
+      hi = std::max(hi, r.objective);
+      cpu += r.cpu;
+    }
+    const double mean = sum / k;
+    std::printf("%-18s | %10.4f %10.4f %10.4f %6.2f%% | %8.1f\n", name.c_str(), mean, lo, hi,
+                100.0 * (hi - lo) / std::fabs(mean), 1e3 * cpu / k / (problem.duration_hours / 24.0));
+    std::fflush(stdout);
+  };
+  for (LongKind kind : kLongKinds) {
+    const std::string name = long_kind_name(kind);
+    if (which != "all" && which != "long" && which != name) continue;
+    for (int days : {7, 14, 28, 56, 90})
+      if (days <= max_days) row(name + " " + std::to_string(days) + " d", long_roster(kind, days));
+  }
+  if (which != "all" && which != "families") return;
+  for_each_bench_roster(row);
+  std::mt19937 rng(777u);
+  for (int i = 0; i < 10; ++i) {
+    const PlanProblem p = paper::roster_family_roster(paper::RosterFamily::kRotating, rng);
+    if (i == 2 || i == 9) row("rotating 777 #" + std::to_string(i) + (p.naps ? " naps" : ""), p);
+  }
+}
+
 int main(int argc, char** argv) {
   std::printf("vigil_optimizer_bench: optimizer cost (wall time; entrainment memoized in-process)\n\n");
   if (argc > 1 && std::string(argv[1]) == "--evaluation-equivalents") {
@@ -483,6 +593,15 @@ int main(int argc, char** argv) {
     if (argc > 8) long_options.per_gap_in_overlap = std::atoi(argv[8]) != 0;
     if (argc > 9) long_min_days = std::atoi(argv[9]);
     long_rosters(argc > 2 ? std::atoi(argv[2]) : 28);
+    return 0;
+  }
+  if (argc > 1 && std::string(argv[1]) == "--ensemble") {
+    ensemble(argc > 2 ? std::max(1, std::atoi(argv[2])) : 8, argc > 3 ? argv[3] : "all",
+             argc > 4 ? std::atoi(argv[4]) : 28);
+    return 0;
+  }
+  if (argc > 1 && std::string(argv[1]) == "--cost-bound") {
+    cost_bound();
     return 0;
   }
   if (argc > 1 && std::string(argv[1]) == "--oracle-sample") {

@@ -30,6 +30,15 @@ using Clock = std::chrono::steady_clock;
 // at 28 days.
 constexpr double kSpanFreeHours = 144.0;
 constexpr double kSpanLookaheadHours = 96.0;
+// ... and the span starts this many hours before the free gap before the trial's: the light and
+// sleep that lead into the changed sleep are searched with it. Without it (span from the required
+// wakefulness just before the gap) the paper's seven-night roster fell to -15.2 on average over
+// the bench's --ensemble (tau + k 1e-12 h, k = 0 .. 5; one plan at -20.5) where the whole-window
+// trials always reached -13.49, and fourteen nights 2.2 % short. With it, the ensemble means of
+// every bench and family roster of 7-28 days are within -0.4 .. +0.5 % of the previous release's
+// but the 14-day rotating roster's (-1.1 % over sixteen plans; docs/benchmarks.md, "The search's
+// spread"), at 15-25 % more CPU than without at 28 days.
+constexpr double kSpanBackHours = 48.0;
 
 // The optimization variables: per light group (followable_light.h: one cell, or consecutive cells
 // of at least the minimum block) u = v / v_ref (v = lux^p, so u in [0, 1] for the brightest cell),
@@ -127,26 +136,25 @@ class Problem {
   }
 
   // Focuses later runs on the span that the trials of free gap `gap` can change, from the state
-  // that the last run_base() reached where the span starts: the variables are those of the gap
-  // and of the gaps that start within kSpanFreeHours of its end (with the light cells between
-  // them, and those of the required wakefulness before it); the runs cover the span from the
-  // start of that required wakefulness to kSpanLookaheadHours past the last free gap. That is the
-  // terminal treatment: what a trial does to the hours after the span is not seen by its search,
-  // only by whole_objective(), which accepts or rejects what the search found.
+  // that the last run_base() reached where the span starts: the variables are the light and sleep
+  // from the start of the required wakefulness kSpanBackHours or more before the previous free
+  // gap to the end of the last free gap that starts within kSpanFreeHours of the gap's end; the
+  // runs cover that and kSpanLookaheadHours more. That is the terminal treatment: what a trial
+  // does to the hours after the span is not seen by its search, only by whole_objective(), which
+  // accepts or rejects what the search found.
   void focus(int gap) {
     if (!spans_) return;  // the whole window, every variable (PlanOptimizerOptions::per_gap_spans)
     const std::vector<double>& knots = run_.knots();
-    const FreeGap& g = gaps_[gap];
-    size_t first = 0;  // the last knot before the gap's start ...
-    while (first + 1 < knots.size() && knots[first + 1] < g.start - 1e-9) ++first;
-    // ... back to the start of its required wakefulness (knot 0 for a gap that starts the window)
-    if (g.start <= 1e-9 || !run_.in_required_wake(first)) {
-      first = 0;
-    } else {
-      while (first > 0 && run_.in_required_wake(first - 1)) --first;
-    }
+    // The span starts kSpanBackHours before the previous free gap (knot 0 for the first gaps) ...
+    const double from = (gap > 0 ? gaps_[gap - 1].start : gaps_[gap].start) - kSpanBackHours;
+    size_t first = 0;
+    while (first + 1 < knots.size() && knots[first + 1] < from - 1e-9) ++first;
+    // ... on a knot of required wakefulness, at the start of its stretch (knot 0 if none).
+    while (first > 0 && !run_.in_required_wake(first)) --first;
+    while (first > 0 && run_.in_required_wake(first - 1)) --first;
     size_t last_gap = static_cast<size_t>(gap);
-    while (last_gap + 1 < gaps_.size() && gaps_[last_gap + 1].start < g.end + kSpanFreeHours)
+    const double gap_end = gaps_[gap].end;
+    while (last_gap + 1 < gaps_.size() && gaps_[last_gap + 1].start < gap_end + kSpanFreeHours)
       ++last_gap;
     const double free_until = gaps_[last_gap].end;
     size_t end = first + 1;
@@ -510,6 +518,8 @@ std::vector<Start> make_starts(const PlanContext& ctx, const PlanOptimizerOption
   }
   if (!p.naps)
     for (Start& s : starts) s.input.episodes = drop_naps(p, s.input.episodes);
+  if (o.single_start >= 0 && static_cast<size_t>(o.single_start) < starts.size())
+    starts = {starts[static_cast<size_t>(o.single_start)]};
   // (A mid-range light start per structure was tried: it never won on the paper's scenarios and
   // doubled the cost.)
   return starts;
@@ -558,6 +568,9 @@ std::vector<NamedInput> successive_halving(Problem& problem, Search& search,
   std::vector<Candidate> pool, finalists;
   for (size_t i = 0; i < starts.size(); ++i) pool.push_back({i, starts[i].input, -INFINITY, false});
   int budget = std::max(10, search.o.max_iterations_per_start / 8);
+  // A start alone (PlanOptimizerOptions::single_start) gets what a winner gets over the rounds of
+  // five starts: 1 + 2 + 4 + 8 first-round budgets.
+  if (starts.size() == 1) budget *= 15;
   *converged = true;
   bool first_round = true;
   while (!pool.empty() && !search.should_stop()) {

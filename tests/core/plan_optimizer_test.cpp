@@ -151,3 +151,25 @@ TEST_CASE("optimizer: a three-week night roster converges within the default bud
   check_constraints(p, out.schedule);
   CHECK(out.metrics.objective > evaluate_schedule(p, spontaneous_schedule(p)).objective);
 }
+
+// PlanOptimizerOptions::single_start (the optimizer bench's cost bound): the search runs from that
+// start alone, names it in the plan's structure, and keeps every constraint; an index past the
+// starts means every start.
+TEST_CASE("optimizer: a single start searches from that start alone", "[optimizer]") {
+  const PlanProblem p = paper::night_roster(3);
+  PlanOptimizerOptions o;
+  const PlanOutcome every = optimize_plan(p, o);
+  CHECK(every.starts == 5);  // naps: periodic, spontaneous, latest, each of the first two with naps
+  const char* names[] = {"periodic guess", "spontaneous sleep", "latest sleep"};
+  for (int start = 0; start < 3; ++start) {
+    INFO("start " << start);
+    o.single_start = start;
+    const PlanOutcome one = optimize_plan(p, o);
+    CHECK(one.starts == 1);
+    CHECK(one.structure.rfind(names[start], 0) == 0);
+    CHECK(one.termination == PlanTermination::kConverged);
+    check_constraints(p, one.schedule);
+  }
+  o.single_start = 5;
+  CHECK(optimize_plan(p, o).starts == 5);
+}
