@@ -488,6 +488,7 @@ void cost_bound() {
     std::vector<std::pair<double, double>> points;  // (CPU s, best J)
     double cpu = 0;
     double best = -INFINITY;
+    int starts = 0;  // of the search that ran
   };
   auto traced = [](const PlanProblem& p, int start) {
     Trace t;
@@ -498,7 +499,7 @@ void cost_bound() {
       t.points.push_back({thread_cpu_seconds() - c0, pr.objective});
       t.best = std::max(t.best, pr.objective);
     };
-    optimize_plan(p, o);
+    t.starts = optimize_plan(p, o).starts;
     t.cpu = thread_cpu_seconds() - c0;
     return t;
   };
@@ -516,7 +517,7 @@ void cost_bound() {
       std::printf("%-9s %4d | %10.4f %8.1f %8.1f |", long_kind_name(kind), days, def.best, 1e3 * def.cpu / days,
                   1e3 * to_band(def, band) / days);
       double best = INFINITY;
-      for (int start = 0; start < 5; ++start) {
+      for (int start = 0; start < def.starts; ++start) {
         const Trace one = traced(p, start);
         const double ms = 1e3 * to_band(one, band) / days;
         if (ms < best) best = ms;
@@ -596,7 +597,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (argc > 1 && std::string(argv[1]) == "--ensemble") {
-    ensemble(argc > 2 ? std::max(1, std::atoi(argv[2])) : 8, argc > 3 ? argv[3] : "all",
+    ensemble(argc > 2 ? std::max(1, std::atoi(argv[2])) : 6, argc > 3 ? argv[3] : "all",
              argc > 4 ? std::atoi(argv[4]) : 28);
     return 0;
   }

@@ -95,12 +95,14 @@ struct PlanOptimizerOptions {
   // 2026-12-24 did (the bench's side-by-side baseline); about gaps x horizon instead of gaps x
   // span.
   bool per_gap_spans = true;
-  // Search from this one start only (an index into the default's starts: 0 the periodic guess,
-  // 1 spontaneous sleep, 2 the latest sleep, with naps 3 spontaneous sleep and 4 the periodic guess
-  // with naps; a receding horizon's later windows have their own two), with the
-  // budget a winner of the successive halving gets over its rounds; -1 (the default), or an index
-  // past the starts: every start. For the optimizer bench's cost bound
-  // (`--cost-bound`: what the search costs when the best start is known beforehand).
+  // Search from this one start only: an index into the default's starts (0 the periodic guess,
+  // 1 spontaneous sleep, 2 the latest sleep; with naps, 3 spontaneous sleep and 4 the periodic
+  // guess with naps), in every window of a receding horizon (with warm_windows, the later windows
+  // have their own two starts and it does not apply to them). The start gets 15 first-round
+  // budgets of the successive halving, what a winner among five starts gets over its rounds. -1
+  // (the default), or an index past the starts: every start. The gradient-descent method has one
+  // start and ignores it. For the optimizer bench's cost bound (`--cost-bound`: what the search
+  // costs when the best start is known beforehand).
   int single_start = -1;
   // RK4 step used while optimizing [h]. The returned plan is re-evaluated, and its comfort
   // constraints enforced, at `final_step_hours`, the step a simulation of the plan uses

@@ -26,18 +26,18 @@ using Clock = std::chrono::steady_clock;
 // past the last of them. Measured on the bench's long rosters at 28 days against the whole-window
 // trials they replace: 24 + 24 h fell 1.5-2.1 % short (night, rotating, 12-hour), 48 + 72 h still
 // 1.5 % on the rotating roster, whose nights need most of its 8-day cycle of preparation;
-// 144 + 96 h is within -0.3 % .. +0.6 % on every 3-28-day roster, at 1.6-2.4 times less CPU
-// at 28 days.
+// 144 + 96 h was within -0.3 % .. +0.6 % on every 3-28-day roster, at 1.6-2.4 times less CPU
+// at 28 days (single plans, spans from just before the gap: see kSpanBackHours).
 constexpr double kSpanFreeHours = 144.0;
 constexpr double kSpanLookaheadHours = 96.0;
 // ... and the span starts this many hours before the free gap before the trial's: the light and
 // sleep that lead into the changed sleep are searched with it. Without it (span from the required
 // wakefulness just before the gap) the paper's seven-night roster fell to -15.2 on average over
 // the bench's --ensemble (tau + k 1e-12 h, k = 0 .. 5; one plan at -20.5) where the whole-window
-// trials always reached -13.49, and fourteen nights 2.2 % short. With it, the ensemble means of
-// every bench and family roster of 7-28 days are within -0.4 .. +0.5 % of the previous release's
-// but the 14-day rotating roster's (-1.1 % over sixteen plans; docs/benchmarks.md, "The search's
-// spread"), at 15-25 % more CPU than without at 28 days.
+// trials always reached -13.49, and fourteen nights 2.2 % short. With it, the ensemble means are
+// within -0.4 .. +0.5 % of the previous release's on every bench roster of 7-28 days and every
+// family roster, except the 14-day rotating roster: -1.1 % over sixteen plans
+// (docs/benchmarks.md, "The search's spread"). It costs 15-25 % more CPU at 28 days.
 constexpr double kSpanBackHours = 48.0;
 
 // The optimization variables: per light group (followable_light.h: one cell, or consecutive cells
@@ -145,7 +145,7 @@ class Problem {
   void focus(int gap) {
     if (!spans_) return;  // the whole window, every variable (PlanOptimizerOptions::per_gap_spans)
     const std::vector<double>& knots = run_.knots();
-    // The span starts kSpanBackHours before the previous free gap (knot 0 for the first gaps) ...
+    // The span starts kSpanBackHours before the previous free gap (the first gap: before itself) ...
     const double from = (gap > 0 ? gaps_[gap - 1].start : gaps_[gap].start) - kSpanBackHours;
     size_t first = 0;
     while (first + 1 < knots.size() && knots[first + 1] < from - 1e-9) ++first;

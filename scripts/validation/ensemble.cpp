@@ -36,7 +36,7 @@ PlanProblem long_roster(int kind, int days) {
   return paper::make_problem(duration, 8.0, shifts, PlanObjective::kShiftAlertness, true);
 }
 int main(int argc, char** argv) {
-  const int K = argc > 1 ? std::atoi(argv[1]) : 6;
+  const int K = argc > 1 ? std::max(1, std::atoi(argv[1])) : 6;
   const std::string which = argc > 2 ? argv[2] : "all";
   const int max_days = argc > 3 ? std::atoi(argv[3]) : 28;
   optimize_plan(long_roster(0, 3));

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "core/plan_optimizer.h"
 #include "paper/scenarios.h"
@@ -160,13 +161,17 @@ TEST_CASE("optimizer: a single start searches from that start alone", "[optimize
   PlanOptimizerOptions o;
   const PlanOutcome every = optimize_plan(p, o);
   CHECK(every.starts == 5);  // naps: periodic, spontaneous, latest, each of the first two with naps
-  const char* names[] = {"periodic guess", "spontaneous sleep", "latest sleep"};
-  for (int start = 0; start < 3; ++start) {
+  // The structure names the start, then the passes that improved on it (" + latest sleep", ...).
+  const std::string names[] = {"periodic guess", "spontaneous sleep", "latest sleep",
+                               "spontaneous sleep + naps", "periodic guess + naps"};
+  for (int start = 0; start < 5; ++start) {
     INFO("start " << start);
     o.single_start = start;
     const PlanOutcome one = optimize_plan(p, o);
+    INFO("structure " << one.structure);
     CHECK(one.starts == 1);
     CHECK(one.structure.rfind(names[start], 0) == 0);
+    if (start < 2) CHECK(one.structure.rfind(names[start] + " + naps", 0) != 0);
     CHECK(one.termination == PlanTermination::kConverged);
     check_constraints(p, one.schedule);
   }
