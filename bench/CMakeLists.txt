@@ -5,6 +5,11 @@ target_link_libraries(vigil_bench PRIVATE vigil_core)
 add_executable(vigil_optimizer_bench bench_optimizer.cpp)
 target_link_libraries(vigil_optimizer_bench PRIVATE vigil_core)
 
+# The search's spread: each roster planned K times with tau moved by k * 1e-12 h (mean, min, max).
+# scripts/validation/ensemble-compare also builds it against an earlier revision's core.
+add_executable(vigil_ensemble_bench bench_ensemble.cpp)
+target_link_libraries(vigil_ensemble_bench PRIVATE vigil_core)
+
 # The HTTP service against the same work in-process: plans/s over HTTP vs
 # api::run_optimization on as many threads, GET /v1/plans/{id} latency while saturated,
 # simulations/s (own Boost.Beast client, and wrk with bench/wrk/post_json.lua when installed).

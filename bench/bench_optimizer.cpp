@@ -14,8 +14,8 @@
 //   (g) long rosters of 3-90 days, the search before per-gap spans against the default
 //       (--long-rosters, issue 25);
 //   (h) the cost bound: CPU per worker-day until the search is within 1 % of the default's final
-//       objective, for the default and from each start alone (--cost-bound);
-//   (i) the search's spread: each roster planned K times with tau + k 1e-12 h (--ensemble).
+//       objective, for the default and from each start alone (--cost-bound)
+//   (the search's spread over many plans per roster is bench_ensemble.cpp's).
 // Other times are wall-clock medians of repeated runs after a warm-up. The entrained start state is
 // memoized in-process (core/internal/entrainment.h), so every timed run after the warm-up reuses it: the
 // figures are the optimizer's, not the entrainment's (~25 ms once per habitual light and clock).
@@ -35,8 +35,10 @@
 #include "paper/roster_families.h"
 #include "paper/scenarios.h"
 #include "paper/worker_life.h"
+#include "bench_rosters.h"
 
 using namespace vigil;
+using namespace vigil::bench;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -233,20 +235,6 @@ Measured measure(const PlanProblem& p, PlanMethod method, int runs) {
   return {median(eq), median(ms), out.metrics.objective, out.metrics.objective - spontaneous};
 }
 
-// The night rosters of 3, 7, 14 and 28 nights and the first kRosterFamilySamples rosters of every
-// family, seeded as tests/core/plan_families_test.cpp: `row(name, problem)` for each.
-template <class Row>
-void for_each_bench_roster(const Row& row) {
-  for (int days : {3, 7, 14, 28}) row("nights x" + std::to_string(days), paper::night_roster(days));
-  for (paper::RosterFamily f : paper::kRosterFamilies) {
-    std::mt19937 rng(paper::kRosterFamilySeed);
-    for (int i = 0; i < paper::kRosterFamilySamples; ++i) {
-      const PlanProblem p = paper::roster_family_roster(f, rng);
-      row(std::string(paper::roster_family_name(f)) + " #" + std::to_string(i) + (p.naps ? " naps" : ""), p);
-    }
-  }
-}
-
 // (d) The cost in the model's own unit, and the default against the thorough search: night rosters
 // of 3, 7, 14 and 28 days, and the roster families of paper/roster_families.h (seeded as in
 // tests/core/plan_families_test.cpp).
@@ -344,64 +332,7 @@ void worker_life() {
   std::printf("    largest cost above its allowance: %.4f (<= 0: met on every roster)\n", worst);
 }
 
-// (g) Long rosters (issue 25): repeating weekly-ish patterns from 08:00 on day 1, `days` long, on
-// the paper's problem (free light, no commute, no light rules, no recovery term). Kinds:
-//   night:    22:00-06:00, five on, two off;
-//   rotating: two days 07:00-15:00, two evenings 15:00-23:00, two nights 23:00-07:00, two off;
-//   evening:  15:00-23:00, five on, two off;
-//   split:    07:00-11:00 and 17:00-21:00, five on, two off;
-//   12-hour:  two days 07:00-19:00, two nights 19:00-07:00, four off.
-enum class LongKind { kNight, kRotating, kEvening, kSplit, kTwelveHour };
-constexpr LongKind kLongKinds[] = {LongKind::kNight, LongKind::kRotating, LongKind::kEvening, LongKind::kSplit,
-                                   LongKind::kTwelveHour};
-
-const char* long_kind_name(LongKind k) {
-  switch (k) {
-    case LongKind::kNight: return "night";
-    case LongKind::kRotating: return "rotating";
-    case LongKind::kEvening: return "evening";
-    case LongKind::kSplit: return "split";
-    case LongKind::kTwelveHour: return "12-hour";
-  }
-  return "?";
-}
-
-PlanProblem long_roster(LongKind kind, int days) {
-  const double duration = 24.0 * days;
-  std::vector<Interval> shifts;
-  auto add = [&](int day, double clock, double hours) {
-    const double a = 24.0 * day + clock - 8.0;
-    if (a >= 0 && a + hours <= duration) shifts.push_back({a, a + hours});
-  };
-  for (int d = 0; d < days + 1; ++d) {
-    const int week = d % 7, cycle8 = d % 8;
-    switch (kind) {
-      case LongKind::kNight:
-        if (week < 5) add(d, 22.0, 8.0);
-        break;
-      case LongKind::kRotating:
-        if (cycle8 < 2) add(d, 7.0, 8.0);
-        else if (cycle8 < 4) add(d, 15.0, 8.0);
-        else if (cycle8 < 6) add(d, 23.0, 8.0);
-        break;
-      case LongKind::kEvening:
-        if (week < 5) add(d, 15.0, 8.0);
-        break;
-      case LongKind::kSplit:
-        if (week < 5) {
-          add(d, 7.0, 4.0);
-          add(d, 17.0, 4.0);
-        }
-        break;
-      case LongKind::kTwelveHour:
-        if (cycle8 < 2) add(d, 7.0, 12.0);
-        else if (cycle8 < 4) add(d, 19.0, 12.0);
-        break;
-    }
-  }
-  return paper::make_problem(duration, 8.0, shifts, PlanObjective::kShiftAlertness, true);
-}
-
+// (g) Long rosters (issue 25, bench/bench_rosters.h).
 struct LongRun {
   double cpu = NAN;  // CPU seconds of this thread for one plan
   double objective = NAN;
@@ -529,52 +460,6 @@ void cost_bound() {
   }
 }
 
-// (i) The search's spread (--ensemble K [WHICH] [MAX_DAYS]): per roster, the default planned K times
-// with the intrinsic period tau moved by k * 1e-12 h (k = 0 .. K-1), a few units in the last place
-// of tau, far below any physiological meaning. The search takes discrete decisions (which start
-// wins, whether a trial is kept) between nearly equal candidates, so the objective it reaches
-// moves by much more than that: the spread is the resolution at which two searches can be told
-// apart on one roster, and the mean is what compares them. WHICH: "long" (the long rosters up to
-// MAX_DAYS), "families" (the night rosters and the family rosters of section (d), and the two
-// rotating rosters of seed 777 that tests/core/plan_families_test.cpp plans), a long kind's name,
-// or "all". Prints mean, min and max J and the mean CPU per day.
-void ensemble(int k, const std::string& which, int max_days) {
-  std::printf(
-      "\n(i) the search's spread: %d plans per roster, tau + k 1e-12 h (k = 0 .. %d); J mean, min, max, (max - min) / |mean|\n",
-      k, k - 1);
-  std::printf("%-18s | %10s %10s %10s %7s | %8s\n", "roster", "J mean", "J min", "J max", "spread", "ms/d");
-  long_run(long_roster(LongKind::kNight, 3), false);  // warm-up (entrainment memo)
-  auto row = [&](const std::string& name, const PlanProblem& problem) {
-    double sum = 0, lo = INFINITY, hi = -INFINITY, cpu = 0;
-    for (int i = 0; i < k; ++i) {
-      PlanProblem p = problem;
-      p.tau_hours += 1e-12 * i;
-      const LongRun r = long_run(p, false);
-      sum += r.objective;
-      lo = std::min(lo, r.objective);
-      hi = std::max(hi, r.objective);
-      cpu += r.cpu;
-    }
-    const double mean = sum / k;
-    std::printf("%-18s | %10.4f %10.4f %10.4f %6.2f%% | %8.1f\n", name.c_str(), mean, lo, hi,
-                100.0 * (hi - lo) / std::fabs(mean), 1e3 * cpu / k / (problem.duration_hours / 24.0));
-    std::fflush(stdout);
-  };
-  for (LongKind kind : kLongKinds) {
-    const std::string name = long_kind_name(kind);
-    if (which != "all" && which != "long" && which != name) continue;
-    for (int days : {7, 14, 28, 56, 90})
-      if (days <= max_days) row(name + " " + std::to_string(days) + " d", long_roster(kind, days));
-  }
-  if (which != "all" && which != "families") return;
-  for_each_bench_roster(row);
-  std::mt19937 rng(777u);
-  for (int i = 0; i < 10; ++i) {
-    const PlanProblem p = paper::roster_family_roster(paper::RosterFamily::kRotating, rng);
-    if (i == 2 || i == 9) row("rotating 777 #" + std::to_string(i) + (p.naps ? " naps" : ""), p);
-  }
-}
-
 int main(int argc, char** argv) {
   std::printf("vigil_optimizer_bench: optimizer cost (wall time; entrainment memoized in-process)\n\n");
   if (argc > 1 && std::string(argv[1]) == "--evaluation-equivalents") {
@@ -594,11 +479,6 @@ int main(int argc, char** argv) {
     if (argc > 8) long_options.per_gap_in_overlap = std::atoi(argv[8]) != 0;
     if (argc > 9) long_min_days = std::atoi(argv[9]);
     long_rosters(argc > 2 ? std::atoi(argv[2]) : 28);
-    return 0;
-  }
-  if (argc > 1 && std::string(argv[1]) == "--ensemble") {
-    ensemble(argc > 2 ? std::max(1, std::atoi(argv[2])) : 6, argc > 3 ? argv[3] : "all",
-             argc > 4 ? std::atoi(argv[4]) : 28);
     return 0;
   }
   if (argc > 1 && std::string(argv[1]) == "--cost-bound") {

@@ -33,7 +33,7 @@ constexpr double kSpanLookaheadHours = 96.0;
 // ... and the span starts this many hours before the free gap before the trial's: the light and
 // sleep that lead into the changed sleep are searched with it. Without it (span from the required
 // wakefulness just before the gap) the paper's seven-night roster fell to -15.2 on average over
-// the bench's --ensemble (tau + k 1e-12 h, k = 0 .. 5; one plan at -20.5) where the whole-window
+// vigil_ensemble_bench (tau + k 1e-12 h, k = 0 .. 5; one plan at -20.5) where the whole-window
 // trials always reached -13.49, and fourteen nights 2.2 % short. With it, the ensemble means are
 // within -0.4 .. +0.5 % of the previous release's on every bench roster of 7-28 days and every
 // family roster, except the 14-day rotating roster: -1.1 % over sixteen plans
