@@ -4,10 +4,11 @@
 // (which start wins, whether a trial is kept) between nearly equal candidates, so the objective it
 // reaches moves by much more than that: the spread is the resolution at which two searches can be
 // told apart on one roster, and the mean is what compares them.
-//   vigil_ensemble_bench K WHICH MAX_DAYS [ONLY]
+//   vigil_ensemble_bench K WHICH MAX_DAYS [ONLY] [OVERLAP_DAYS]
 // WHICH: long (bench_rosters.h's long rosters up to MAX_DAYS), families (the night rosters, the
 // family rosters and the seed-777 cases of bench_rosters.h), a long kind's name, or all; ONLY: a
-// substring of the roster names to keep. Prints per roster
+// substring of the roster names to keep ("" keeps all); OVERLAP_DAYS: the receding horizon's
+// overlap (PlanOptimizerOptions::overlap_days) instead of the default. Prints per roster
 //   name | J mean, min, max, (max - min) / |mean| | CPU ms per worker-day
 // and nothing else (scripts/validation/ensemble-compare parses it). Uses only the public API
 // that every release since 2026-12-23 has, so that ensemble-compare can build it against an
@@ -40,6 +41,8 @@ int main(int argc, char** argv) {
   const std::string which = argc > 2 ? argv[2] : "all";
   const int max_days = argc > 3 ? std::atoi(argv[3]) : 28;
   const std::string only = argc > 4 ? argv[4] : "";
+  PlanOptimizerOptions options;
+  if (argc > 5) options.overlap_days = std::atof(argv[5]);
   optimize_plan(long_roster(LongKind::kNight, 3));  // warm-up (entrainment memo)
   auto row = [&](const std::string& name, const PlanProblem& problem) {
     if (!only.empty() && name.find(only) == std::string::npos) return;
@@ -48,7 +51,7 @@ int main(int argc, char** argv) {
       PlanProblem p = problem;
       p.tau_hours += 1e-12 * i;
       const double c0 = thread_cpu_seconds();
-      const double J = optimize_plan(p).metrics.objective;
+      const double J = optimize_plan(p, options).metrics.objective;
       cpu += thread_cpu_seconds() - c0;
       sum += J;
       lo = std::min(lo, J);

@@ -67,7 +67,9 @@ struct PlanOptimizerOptions {
   // Receding horizon: horizons up to whole_horizon_days (or one window) are searched whole; longer
   // ones in windows of window_days kept and overlap_days searched beyond them (the look-ahead that
   // keeps the kept days from being planned as if the roster ended there; 3 days lose 14-40 % on
-  // rotating rosters, whose nights need a week of preparation). A horizon up to window_days +
+  // rotating rosters, whose nights need a week of preparation; 5 days, the default, cost 7-27 %
+  // less per day than 7 at 56-90 days and plan as well or better, ensemble means -0.1 .. +4.8 %,
+  // docs/benchmarks.md "Look-ahead against cost"). A horizon up to window_days +
   // overlap_days + kWindowSlackDays (1) is one window. With per-gap span trials the whole-horizon
   // search got cheaper than the windows at 56-90 days (13-28 % less CPU per day on the bench's
   // paper problem, objectives -0.2 % .. +7 %), but on a worker's-life roster of 12-hour shifts
@@ -76,7 +78,7 @@ struct PlanOptimizerOptions {
   // state (docs/science.md, "Long rosters"): the windows stay the default beyond 28 days.
   double whole_horizon_days = 28.0;
   double window_days = 7.0;
-  double overlap_days = 7.0;
+  double overlap_days = 5.0;
   // Windows after the first start from the window before's plan over their overlap (with the
   // latest or the model's own sleep after it) instead of every start, and run the per-gap passes
   // on the gaps after the overlap only: about 40 % cheaper per window, but 21 % short on the
@@ -91,9 +93,10 @@ struct PlanOptimizerOptions {
   // The per-gap passes' trials (a structure for one free gap, then a short local search) search
   // only the span that the trial can change, from the state the plan being improved reaches there,
   // and are accepted by one exact run of the window (docs/science.md, "Per-gap trials over their
-  // span"). Off: every trial searches every variable over the whole window, as releases before
-  // 2026-12-24 did (the bench's side-by-side baseline); about gaps x horizon instead of gaps x
-  // span.
+  // span"). Plans of up to 15 days searched whole do not use them, since a span covers most of
+  // such a window: there every trial searches the whole window, as with this off. Off: every trial
+  // searches every variable over the whole window, as releases before 2026-12-24 did (the bench's
+  // side-by-side baseline); about gaps x horizon instead of gaps x span.
   bool per_gap_spans = true;
   // Search from this one start only: an index into the default's starts (0 the periodic guess,
   // 1 spontaneous sleep, 2 the latest sleep; with naps, 3 spontaneous sleep and 4 the periodic

@@ -37,8 +37,17 @@ constexpr double kSpanLookaheadHours = 96.0;
 // trials always reached -13.49, and fourteen nights 2.2 % short. With it, the ensemble means are
 // within -0.4 .. +0.5 % of the previous release's on every bench roster of 7-28 days and every
 // family roster, except the 14-day rotating roster: -1.1 % over sixteen plans
-// (docs/benchmarks.md, "The search's spread"). It costs 15-25 % more CPU at 28 days.
+// (docs/benchmarks.md, "The search's spread"; kWholeWindowTrialsUpToDays now plans it without
+// spans). It costs 15-25 % more CPU at 28 days.
 constexpr double kSpanBackHours = 48.0;
+// Plans searched whole up to this many days give every per-gap trial the whole window instead of
+// its span. A span covers most of such a window (the hours before the previous gap, kSpanFreeHours
+// of gaps after and kSpanLookaheadHours more), so it saves only 15-27 % of the CPU at 14 days,
+// and the light and sleep it leaves out before it cost the 14-day rotating roster 1.6 % (ensemble
+// means of six plans: 84.97 with spans, 86.31 without, 86.34 in the previous release; the 12-hour
+// roster -0.65 %, the others within 0.4 %). Receding-horizon windows (12 days) keep their spans:
+// there they plan as well as whole-window trials did (docs/benchmarks.md, "The search's spread").
+constexpr double kWholeWindowTrialsUpToDays = 15.0;
 
 // The optimization variables: per light group (followable_light.h: one cell, or consecutive cells
 // of at least the minimum block) u = v / v_ref (v = lux^p, so u in [0, 1] for the brightest cell),
@@ -46,12 +55,13 @@ constexpr double kSpanBackHours = 48.0;
 // span (focus()), only the variables inside it are variables; the others keep their values.
 class Problem {
  public:
-  Problem(const PlanContext& ctx, const PlanOptimizerOptions& o)
+  // `spans`: focus() focuses (span_trials below); off, every trial searches the whole window.
+  Problem(const PlanContext& ctx, const PlanOptimizerOptions& o, bool spans)
       : ctx_(ctx),
         run_(ctx.run(o.optimization_step_hours, ctx.problem.duration_hours + 1)),
         gaps_(free_gaps(ctx.problem)),
         groups_(light_groups(ctx.problem)),
-        spans_(o.per_gap_spans) {
+        spans_(spans) {
     for (const LightCell& c : ctx.problem.light)
       v_ref_ = std::max(v_ref_, TunableScheduleRun::drive_from_lux(c.max_lux, ctx.model));
     if (!(v_ref_ > 0)) v_ref_ = 1.0;
@@ -143,7 +153,7 @@ class Problem {
   // does to the hours after the span is not seen by its search, only by whole_objective(), which
   // accepts or rejects what the search found.
   void focus(int gap) {
-    if (!spans_) return;  // the whole window, every variable (PlanOptimizerOptions::per_gap_spans)
+    if (!spans_) return;  // the whole window, every variable (span_trials)
     const std::vector<double>& knots = run_.knots();
     // The span starts kSpanBackHours before the previous free gap (the first gap: before itself) ...
     const double from = (gap > 0 ? gaps_[gap - 1].start : gaps_[gap].start) - kSpanBackHours;
@@ -171,6 +181,7 @@ class Problem {
     set_free_groups();
   }
   bool focused() const { return std::isfinite(span_from_); }
+  bool spans() const { return spans_; }
   // J over the whole window of `in`, which differs from the base of the focused span inside it
   // only: run from the span's start to the window's end.
   double whole_objective(const TunableInput& in) {
@@ -871,6 +882,12 @@ PlanSchedule finalize_followable(const PlanContext& ctx, const Problem& problem,
 
 namespace {
 
+// Do the per-gap trials of this search search their spans (Problem::focus)? Receding-horizon
+// windows (a scope) always do; a plan searched whole does beyond kWholeWindowTrialsUpToDays.
+bool span_trials(const PlanProblem& p, const PlanOptimizerOptions& o, const WindowScope* scope) {
+  return o.per_gap_spans && (scope || p.duration_hours > 24.0 * kWholeWindowTrialsUpToDays + 1e-9);
+}
+
 // The state every pass of a whole-horizon search reads and extends: the problem as searched (the
 // shift objective; the recovery term comes after the search, see final_pass), the model run, the
 // budget and best point (Search), the starts, and the candidates for the final pass.
@@ -881,7 +898,7 @@ struct SearchState {
         recovery_weight(recovery_windows(p).weight),
         shift_only(without_recovery(p)),
         ctx(shift_only),
-        model(ctx, o),
+        model(ctx, o, span_trials(p, o, scope)),
         search(o),
         starts(scope && scope->overlap_plan ? warm_starts(ctx, o, *scope) : make_starts(ctx, o)),
         scope(scope ? *scope : WindowScope{}) {
@@ -1019,7 +1036,7 @@ class RecoveryPhase {
     options_.progress = nullptr;
     if (!(s.recovery_weight > 0) || s.search.cancelled) return;
     ctx_.emplace(s.problem);
-    model_.emplace(*ctx_, options_);
+    model_.emplace(*ctx_, options_, s.model.spans());
     model_->freeze_before(free_gaps(s.problem).back().start);
     search_.emplace(options_);
   }
@@ -1135,7 +1152,7 @@ PlanOutcome whole_horizon_search(const PlanProblem& p, const PlanOptimizerOption
 PlanSchedule finalize_plan_input(const PlanProblem& p, const TunableInput& in,
                                  const PlanOptimizerOptions& o) {
   PlanContext ctx(p);
-  const Problem model(ctx, o);
+  const Problem model(ctx, o, o.per_gap_spans);
   return finalize_followable(ctx, model, in, o);
 }
 
@@ -1148,7 +1165,7 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
 
 double evaluation_seconds(const PlanProblem& p, const PlanOptimizerOptions& o, int repetitions) {
   PlanContext ctx(p);
-  Problem problem(ctx, o);
+  Problem problem(ctx, o, o.per_gap_spans);
   TunableInput in = make_starts(ctx, o)[0].input;
   std::vector<double> z = problem.pack(in), grad(z.size());
   std::vector<double> seconds;
