@@ -11,8 +11,8 @@
 // overlap (PlanOptimizerOptions::overlap_days) instead of the default. Prints per roster
 //   name | J mean, min, max, (max - min) / |mean| | CPU ms per worker-day
 // and nothing else (scripts/validation/ensemble-compare parses it). Uses only the public API
-// that every release since 2026-12-23 has, so that ensemble-compare can build it against an
-// earlier revision's core.
+// that every revision since 78e06d2 (2026-12-24, PlanOptimizerOptions::overlap_days) has, so that
+// ensemble-compare can build it against an earlier revision's core.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

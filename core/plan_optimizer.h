@@ -68,27 +68,30 @@ struct PlanOptimizerOptions {
   // ones in windows of window_days kept and overlap_days searched beyond them (the look-ahead that
   // keeps the kept days from being planned as if the roster ended there; 3 days lose 14-40 % on
   // rotating rosters, whose nights need a week of preparation; 5 days, the default, cost 7-27 %
-  // less per day than 7 at 56-90 days and plan as well or better, ensemble means -0.1 .. +4.8 %,
-  // docs/benchmarks.md "Look-ahead against cost"). A horizon up to window_days +
-  // overlap_days + kWindowSlackDays (1) is one window. With per-gap span trials the whole-horizon
-  // search got cheaper than the windows at 56-90 days (13-28 % less CPU per day on the bench's
-  // paper problem, objectives -0.2 % .. +7 %), but on a worker's-life roster of 12-hour shifts
-  // (two days, two nights, four off) it lost 8 % at 84 days and 1.9 % at 45, where its halving over
-  // the starts no longer converged and the windows choose their start afresh from each window's
-  // state (docs/science.md, "Long rosters"): the windows stay the default beyond 28 days.
+  // less per day than 7 at 56-90 days and plan as well or better, ensemble means -0.1 .. +4.8 %:
+  // docs/science.md "Long rosters", docs/benchmarks.md "Look-ahead against cost"). A horizon up to
+  // window_days + overlap_days + kWindowSlackDays (1) is one window. With per-gap span trials the
+  // whole-horizon search got cheaper than 7 + 7-day windows at 56-90 days (stop 31: 13-28 % less
+  // CPU per day on the bench's paper problem, objectives -0.2 % .. +7 %), but on a worker's-life
+  // roster of 12-hour shifts (two days, two nights, four off) it lost 8 % at 84 days and 1.9 % at
+  // 45, where its halving over the starts no longer converged and the windows choose their start
+  // afresh from each window's state (docs/science.md, "Long rosters"): the windows stay the
+  // default beyond 28 days.
   double whole_horizon_days = 28.0;
   double window_days = 7.0;
   double overlap_days = 5.0;
   // Windows after the first start from the window before's plan over their overlap (with the
   // latest or the model's own sleep after it) instead of every start, and run the per-gap passes
   // on the gaps after the overlap only: about 40 % cheaper per window, but 21 % short on the
-  // 28-day rotating roster (the overlap plan holds the window before's sleep structure). Off by
+  // 28-day rotating roster (measured with 7 days of overlap; the overlap plan holds the window
+  // before's sleep structure). Off by
   // default: every window gets the whole-horizon search.
   bool warm_windows = false;
   // Run the per-gap passes in the part of a window's overlap that it will not keep (more than a
   // day past window_days) too. Off (the default), those gaps get them in the next window, which
   // keeps them: 20-30 % cheaper per day at 56-90 days, the same plans on nights and split shifts
-  // and better ones on rotating rosters (docs/benchmarks.md, "Long rosters").
+  // and better ones on rotating rosters (measured with 7 days of overlap; docs/benchmarks.md,
+  // "Long rosters").
   bool per_gap_in_overlap = false;
   // The per-gap passes' trials (a structure for one free gap, then a short local search) search
   // only the span that the trial can change, from the state the plan being improved reaches there,

@@ -42,11 +42,13 @@ constexpr double kSpanLookaheadHours = 96.0;
 constexpr double kSpanBackHours = 48.0;
 // Plans searched whole up to this many days give every per-gap trial the whole window instead of
 // its span. A span covers most of such a window (the hours before the previous gap, kSpanFreeHours
-// of gaps after and kSpanLookaheadHours more), so it saves only 15-27 % of the CPU at 14 days,
-// and the light and sleep it leaves out before it cost the 14-day rotating roster 1.6 % (ensemble
-// means of six plans: 84.97 with spans, 86.31 without, 86.34 in the previous release; the 12-hour
-// roster -0.65 %, the others within 0.4 %). Receding-horizon windows (12 days) keep their spans:
-// there they plan as well as whole-window trials did (docs/benchmarks.md, "The search's spread").
+// of gaps after and kSpanLookaheadHours more), so at 14 days it saved only 9-23 % of the CPU, and
+// the light and sleep it leaves out before it cost the 14-day rotating roster 1.6 % (ensemble means
+// of six plans: 84.97 with spans, 86.31 without, 86.34 in the previous release). Without spans the
+// 12-hour roster is 0.65 % lower (51.59 against 51.93; the previous release 51.89), the others
+// within 0.4 %. 15 days takes in a two-week roster with a day before or after it; at 28 days spans
+// are 1.4-2.0 times cheaper and within 0.5 % (15-28 days were not measured apart; the unseen
+// 21-day rosters are within 0.4 %). Receding-horizon windows keep their spans (see span_trials).
 constexpr double kWholeWindowTrialsUpToDays = 15.0;
 
 // The optimization variables: per light group (followable_light.h: one cell, or consecutive cells
@@ -305,7 +307,7 @@ class Problem {
   double span_from_ = 0.0, span_until_ = 0.0;
   std::vector<int> free_groups_;
   std::vector<TunableScheduleRun::SpanStart> base_states_;  // of the last run_base()
-  bool spans_;  // focus() focuses (PlanOptimizerOptions::per_gap_spans)
+  bool spans_;  // focus() focuses (span_trials)
 
   bool group_free(int g) const {
     return ctx_.problem.light[groups_.cells[g].front()].start >= span_from_ - 1e-9 &&
@@ -882,8 +884,10 @@ PlanSchedule finalize_followable(const PlanContext& ctx, const Problem& problem,
 
 namespace {
 
-// Do the per-gap trials of this search search their spans (Problem::focus)? Receding-horizon
-// windows (a scope) always do; a plan searched whole does beyond kWholeWindowTrialsUpToDays.
+// Do the per-gap trials of this search search their spans (Problem::focus)? A plan searched whole
+// does beyond kWholeWindowTrialsUpToDays. Receding-horizon windows (a scope, 12 days) always do:
+// there whole-window trials planned the same (ensemble means of four plans at 56 and 90 days
+// within -0.2 .. +0.3 %) at 2-8 % more CPU per day (56 days), so the cheaper one is kept.
 bool span_trials(const PlanProblem& p, const PlanOptimizerOptions& o, const WindowScope* scope) {
   return o.per_gap_spans && (scope || p.duration_hours > 24.0 * kWholeWindowTrialsUpToDays + 1e-9);
 }
@@ -1152,7 +1156,7 @@ PlanOutcome whole_horizon_search(const PlanProblem& p, const PlanOptimizerOption
 PlanSchedule finalize_plan_input(const PlanProblem& p, const TunableInput& in,
                                  const PlanOptimizerOptions& o) {
   PlanContext ctx(p);
-  const Problem model(ctx, o, o.per_gap_spans);
+  const Problem model(ctx, o, false);  // the final pass only: never focused
   return finalize_followable(ctx, model, in, o);
 }
 
@@ -1165,7 +1169,7 @@ PlanOutcome optimize_plan(const PlanProblem& p, const PlanOptimizerOptions& o) {
 
 double evaluation_seconds(const PlanProblem& p, const PlanOptimizerOptions& o, int repetitions) {
   PlanContext ctx(p);
-  Problem problem(ctx, o, o.per_gap_spans);
+  Problem problem(ctx, o, false);  // whole-window evaluations only: never focused
   TunableInput in = make_starts(ctx, o)[0].input;
   std::vector<double> z = problem.pack(in), grad(z.size());
   std::vector<double> seconds;
