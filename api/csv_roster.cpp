@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <map>
 #include <optional>
+#include <utility>
 
 #include "api/iso_time.h"
 #include "api/plan_request.h"
@@ -535,7 +536,10 @@ class WorkerList {
         index_.erase(it);
         return;
       }
-      workers_.push_back({row.id, row.shift.line, {}});
+      Worker w;
+      w.id = row.id;
+      w.first_line = row.shift.line;
+      workers_.push_back(std::move(w));
     }
     Worker& w = workers_[it->second];
     if (row.kind == RowKind::kCommitment) {
