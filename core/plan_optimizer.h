@@ -84,8 +84,7 @@ struct PlanOptimizerOptions {
   // latest or the model's own sleep after it) instead of every start, and run the per-gap passes
   // on the gaps after the overlap only: about 40 % cheaper per window, but 21 % short on the
   // 28-day rotating roster (measured with 7 days of overlap; the overlap plan holds the window
-  // before's sleep structure). Off by
-  // default: every window gets the whole-horizon search.
+  // before's sleep structure). Off by default: every window gets the whole-horizon search.
   bool warm_windows = false;
   // Run the per-gap passes in the part of a window's overlap that it will not keep (more than a
   // day past window_days) too. Off (the default), those gaps get them in the next window, which

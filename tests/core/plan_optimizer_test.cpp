@@ -178,3 +178,20 @@ TEST_CASE("optimizer: a single start searches from that start alone", "[optimize
   o.single_start = 5;
   CHECK(optimize_plan(p, o).starts == 5);
 }
+
+// Plans searched whole of up to 15 days give every per-gap trial the whole window
+// (kWholeWindowTrialsUpToDays): there the default is exactly the search with per_gap_spans off;
+// beyond, its trials search their spans and the search takes another path.
+TEST_CASE("optimizer: per-gap span trials only beyond 15 days searched whole", "[optimizer]") {
+  PlanOptimizerOptions spans, whole;
+  whole.per_gap_spans = false;
+  const PlanProblem week = paper::night_roster(7);
+  const PlanOutcome a = optimize_plan(week, spans), b = optimize_plan(week, whole);
+  CHECK(a.evaluations == b.evaluations);
+  CHECK(a.metrics.objective == b.metrics.objective);
+  const PlanProblem sixteen = paper::night_roster(16);
+  REQUIRE(sixteen.duration_hours > 24.0 * 15);
+  const PlanOutcome c = optimize_plan(sixteen, spans), d = optimize_plan(sixteen, whole);
+  CHECK(c.evaluations != d.evaluations);
+  check_constraints(sixteen, c.schedule);
+}
