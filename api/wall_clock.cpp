@@ -39,6 +39,14 @@ WallClock WallClock::zone(std::string_view name) {
   return c;
 }
 
+std::size_t WallClock::load_zones() {
+  try {
+    return date::get_tzdb().zones.size();
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
 std::string WallClock::zone_name() const { return zone_ ? zone_->name() : std::string(); }
 
 int WallClock::offset_minutes_at(double unix_seconds) const {

@@ -8,6 +8,7 @@
 // with the zone's offset at each instant, so a response's offsets change at a switch.
 #pragma once
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -27,6 +28,14 @@ class WallClock {
   static WallClock fixed(int offset_minutes);
   // Throws std::invalid_argument (a message for the API user) when the tz database lacks `name`.
   static WallClock zone(std::string_view name);
+
+  // Reads the tz database's list of zones now, on the calling thread, and returns how many it
+  // names: 0 when it cannot be read (no /usr/share/zoneinfo), and zone() then refuses every name.
+  // The date library reads the list on its first use, behind a function-local static. A program
+  // that looks zones up on several threads calls this before it starts them: each thread then sees
+  // the list through its own creation. (The library is not built with ThreadSanitizer, which cannot
+  // see that static's inline initialised-check and reports two threads' first lookups as a race.)
+  static std::size_t load_zones();
 
   bool has_zone() const { return zone_ != nullptr; }
   // The IANA name, or "" for a fixed offset.

@@ -11,6 +11,9 @@ PlanService::PlanService(const PlanServiceOptions& options) : impl_(std::make_un
   // the logger without a visible happens-before. Building it here, before any thread starts, makes
   // every thread's first log ordered after it.
   spdlog::default_logger_raw();
+  // The same holds for the tz database's list of zones (api/wall_clock.h), which libdate-tz reads
+  // on the first lookup: workers and request threads parse requests naming a zone.
+  api::WallClock::load_zones();
   auto s = std::make_shared<Impl::State>();
   impl_->state = s;
   s->options = options;

@@ -30,6 +30,7 @@
 #include "api/iso_time.h"
 #include "api/optimize.h"
 #include "api/problem.h"
+#include "api/wall_clock.h"
 #include "server/store/plan_store.h"
 #include "server/maintenance/background_loop.h"
 #include "server/maintenance/delivery_lease_rescuer.h"

@@ -16,6 +16,7 @@
 #include "api/iso_time.h"
 #include "api/optimize.h"
 #include "api/problem.h"
+#include "api/wall_clock.h"
 #include "server/plans/plan_service.h"
 #include "server/store/plan_store.h"
 #include "server/store/memory/memory_plan_store.h"
@@ -163,6 +164,25 @@ TEST_CASE("plan service: status names and the status document", "[server][plans]
   const json failed = vigil::server::status_document(r);
   CHECK(failed["error"] == r.error);
   CHECK(failed["finished_at"] == "2026-03-02T08:00:02+00:00");
+}
+
+// Replicas parse a plan of another replica first on their worker threads, and the service's request
+// threads parse assessments: time zones are looked up first on threads the service started. The
+// service reads the tz database before it starts them (api::WallClock::load_zones). Two threads
+// started after the service look Berlin up one after the other; under ThreadSanitizer this test
+// fails (a data race in memcmp, libdate-tz's zone list) when the constructor does not read it.
+TEST_CASE("plan service: time zones looked up first on threads started after the service", "[server][plans][timezone]") {
+  PlanServiceOptions options;
+  options.threads = 1;
+  PlanService service(options);
+  const auto berlin_offset = [](std::chrono::milliseconds after) {
+    std::this_thread::sleep_for(after);  // no happens-before between the two threads
+    return vigil::api::WallClock::zone("Europe/Berlin").offset_minutes_at(1774746000.0);  // spring forward
+  };
+  auto first = std::async(std::launch::async, berlin_offset, 0ms);
+  auto second = std::async(std::launch::async, berlin_offset, 200ms);
+  CHECK(first.get() == 120);
+  CHECK(second.get() == 120);
 }
 
 TEST_CASE("plan service: a plan runs to success and its result is the optimize operation's", "[server][plans]") {
