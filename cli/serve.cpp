@@ -16,7 +16,6 @@
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
-#include "api/wall_clock.h"
 #include "cli/api_key_file.h"
 #include "cli/commands.h"
 #include "cli/serve_config.h"
@@ -134,9 +133,6 @@ std::string open_store(const ServeConfig& config, server::PlanServiceOptions& pl
 int serve(const ServeConfig& config) {
   keep_freed_memory_for_reuse();
   log_to_stderr(config.log_level, config.log_format);
-  if (api::WallClock::load_zones() == 0)
-    spdlog::warn("no tz database in /usr/share/zoneinfo (Debian package tzdata): requests naming a time zone "
-                 "are refused");
 
   server::PlanServiceOptions plan_options = plan_service_options(config);
   server::HttpServerOptions http = http_options(config);

@@ -12,8 +12,11 @@ PlanService::PlanService(const PlanServiceOptions& options) : impl_(std::make_un
   // every thread's first log ordered after it.
   spdlog::default_logger_raw();
   // The same holds for the tz database's list of zones (api/wall_clock.h), which libdate-tz reads
-  // on the first lookup: workers and request threads parse requests naming a zone.
-  api::WallClock::load_zones();
+  // on the first lookup: the workers, and the HTTP server's request threads (started after this
+  // service), parse requests naming a zone.
+  if (api::WallClock::load_zones() == 0)
+    spdlog::warn("no tz database in /usr/share/zoneinfo (Debian package tzdata): requests naming a time zone "
+                 "are refused");
   auto s = std::make_shared<Impl::State>();
   impl_->state = s;
   s->options = options;

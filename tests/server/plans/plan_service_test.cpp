@@ -166,9 +166,10 @@ TEST_CASE("plan service: status names and the status document", "[server][plans]
   CHECK(failed["finished_at"] == "2026-03-02T08:00:02+00:00");
 }
 
-// Replicas parse a plan of another replica first on their worker threads, and the service's request
-// threads parse assessments: time zones are looked up first on threads the service started. The
-// service reads the tz database before it starts them (api::WallClock::load_zones). Two threads
+// A replica parses a plan posted to another replica first on its worker threads, and the HTTP
+// server's request threads (started after the service) parse assessments: time zones are looked up
+// first on threads started after the service, which reads the tz database before it starts its own
+// (api::WallClock::load_zones). Two threads
 // started after the service look Berlin up one after the other; under ThreadSanitizer this test
 // fails (a data race in memcmp, libdate-tz's zone list) when the constructor does not read it.
 TEST_CASE("plan service: time zones looked up first on threads started after the service", "[server][plans][timezone]") {
